@@ -1,12 +1,14 @@
 """Timing of the beam element kernel: f and K of 10,000 deformed helix elements.
 
 Prints the time per element and elements per second (compilation excluded by a warm-up
-call). Run: ``.venv/bin/python benchmarks/bench_beam_kernel.py``.
+call). Run: ``.venv/bin/python benchmarks/bench_beam_kernel.py [--json]``.
 """
+import sys
 import time
 
 import numpy as np
 
+import common
 from fdpetsc.beam import element
 
 NE = 10_000
@@ -32,7 +34,7 @@ def helix_elements(ne, radius=8.0, pitch=3.0, length=2.0):
     return xt, qn, np.full(ne, length)
 
 
-def main():
+def measure():
     rules = element.GaussRules()
     cf, cm = element.section_stiffness(radius=0.02, E=2e5, G=2e5 / 2.6)
     xt_ref, qn, l_e = helix_elements(NE)
@@ -44,15 +46,26 @@ def main():
     K = np.empty((NE, 21, 21))
     element.internal_force_and_tangent(xt[:2], psi[:2], qn[:2], l_e[:2], g0[:2], k0[:2],
                                        cf, cm, rules)
-    best = np.inf
+    best = cpu = np.inf
     for _ in range(REPEAT):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         element.internal_force_and_tangent(xt, psi, qn, l_e, g0, k0, cf, cm, rules, f, K)
         best = min(best, time.perf_counter() - t0)
-    print(f"rules: {rules}")
-    print(f"{NE} elements, f and K: {best * 1e3:.1f} ms (best of {REPEAT})")
-    print(f"time per element: {best / NE * 1e6:.2f} us")
-    print(f"elements per second: {NE / best:,.0f}")
+        cpu = min(cpu, time.process_time() - c0)
+    return {"elements": NE, "rules": str(rules), "seconds": best, "cpu": cpu,
+            "us_per_element": best / NE * 1e6, "cpu_us_per_element": cpu / NE * 1e6}
+
+
+def main():
+    r = measure()
+    if "--json" in sys.argv:
+        common.emit(r)
+        return
+    print(f"rules: {r['rules']}")
+    print(f"{NE} elements, f and K: {r['seconds'] * 1e3:.1f} ms (best of {REPEAT}; CPU "
+          f"{r['cpu'] * 1e3:.1f} ms)")
+    print(f"time per element: {r['us_per_element']:.2f} us")
+    print(f"elements per second: {NE / r['seconds']:,.0f}")
 
 
 if __name__ == "__main__":

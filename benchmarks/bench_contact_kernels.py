@@ -2,16 +2,20 @@
 
 A braid of two families of 24 helices (radius 8.355, pitch angle 61.73°), 625 elements per
 wire (30,000 elements) over an axial length that gives ≈ 4,000 crossings. Prints the time
-per call after compilation (best of a few repeats).
+per call after compilation (best of a few repeats): broad phase, the distance bounds of its
+candidates (the Jacobian pattern's filter), narrow phase, displacement bound.
 
-    .venv/bin/python benchmarks/bench_contact_kernels.py
+    .venv/bin/python benchmarks/bench_contact_kernels.py [--json]
 """
+import sys
 import time
 
 import numpy as np
 
+import common  # noqa: F401  (path and environment)
 from fdpetsc.contact.pairs import STATUS_NAMES, evaluate_pairs
-from fdpetsc.contact.search import find_candidate_pairs, last_in_wire, max_displacement
+from fdpetsc.contact.search import (centerline_distance_bounds, find_candidate_pairs,
+                                    last_in_wire, max_displacement)
 
 
 def braid(n_w=24, n_el=625, radius=8.355, alpha=np.radians(61.73), length=98.0,
@@ -45,14 +49,13 @@ def best_of(fn, repeats=3):
     return min(times), out
 
 
-def main():
+def measure():
     R, margin = 0.15, 0.05
     xt, l_e, wire, family = braid()
     last = last_in_wire(wire)
-    print(f"elements: {len(xt)}")
     t_search, pairs = best_of(lambda: find_candidate_pairs(xt, l_e, R, margin, wire,
                                                            family, 1))
-    print(f"broad phase: {len(pairs)} candidate pairs in {t_search * 1e3:.1f} ms")
+    t_bound, _ = best_of(lambda: centerline_distance_bounds(xt, l_e, pairs))
     a, b = pairs[:, 0], pairs[:, 1]
     args = (xt[a], l_e[a], xt[b], l_e[b], R, R)
 
@@ -60,14 +63,29 @@ def main():
         return evaluate_pairs(*args, eps=1.0, closed1=last[a], closed2=last[b])
 
     t_eval, out = best_of(narrow)
-    counts = {STATUS_NAMES[s]: int((out.status == s).sum()) for s in STATUS_NAMES}
-    print(f"narrow phase: {len(pairs)} pairs in {t_eval * 1e3:.1f} ms "
-          f"({t_eval / len(pairs) * 1e6:.2f} µs/pair), statuses {counts}, "
-          f"mean Newton iterations {out.iterations.mean():.2f}")
-    owned = out.status <= 1
-    print(f"crossings claimed: {owned.sum()}")
     t_disp, u = best_of(lambda: max_displacement(xt * 1.001, xt, l_e))
-    print(f"max_displacement: {t_disp * 1e3:.2f} ms (u_max = {u:.3g})")
+    return {"elements": len(xt), "candidates": len(pairs), "search_s": t_search,
+            "bounds_s": t_bound, "evaluation_s": t_eval,
+            "us_per_pair": t_eval / len(pairs) * 1e6,
+            "statuses": {STATUS_NAMES[s]: int((out.status == s).sum()) for s in STATUS_NAMES},
+            "mean_newton_iterations": float(out.iterations.mean()),
+            "crossings_claimed": int((out.status <= 1).sum()), "max_displacement_s": t_disp,
+            "u_max": float(u)}
+
+
+def main():
+    r = measure()
+    if "--json" in sys.argv:
+        common.emit(r)
+        return
+    print(f"elements: {r['elements']}")
+    print(f"broad phase: {r['candidates']} candidate pairs in {r['search_s'] * 1e3:.1f} ms, "
+          f"their distance bounds in {r['bounds_s'] * 1e3:.1f} ms")
+    print(f"narrow phase: {r['candidates']} pairs in {r['evaluation_s'] * 1e3:.1f} ms "
+          f"({r['us_per_pair']:.2f} µs/pair), statuses {r['statuses']}, "
+          f"mean Newton iterations {r['mean_newton_iterations']:.2f}")
+    print(f"crossings claimed: {r['crossings_claimed']}")
+    print(f"max_displacement: {r['max_displacement_s'] * 1e3:.2f} ms (u_max = {r['u_max']:.3g})")
 
 
 if __name__ == "__main__":

@@ -15,6 +15,7 @@ k coupled DOFs each (an element, a contact pair, a coupled node pair). This modu
 """
 from dataclasses import dataclass, field
 
+import numba as nb
 import numpy as np
 
 import fdpetsc  # noqa: F401  (environment for petsc4py)
@@ -55,13 +56,34 @@ class StateView:
         return out
 
 
+# Base triads within this angle of the prescribed path at λ_n count as on it: the re-basing
+# Λ_n ← exp(ψ) Λ_n keeps them there to round-off (≈ 1e-16 rad per step).
+ON_PATH_TOL = 1.0e-11
+
+
+def nearest_spin_vector(q, d):
+    """The rotation vector ψ of the unit quaternion q (exp ψ = q) nearest to d.
+
+    The rotation vectors of q are ψ₀ + 2πk ψ̂₀ (k integer), ψ₀ = log q with |ψ₀| ≤ π;
+    |ψ − d|² = (|ψ₀| + 2πk)² − 2(|ψ₀| + 2πk) ψ̂₀·d + |d|² is least for the integer k nearest
+    (ψ̂₀·d − |ψ₀|)/2π. Where ψ₀ = 0 (the identity, no axis) ψ₀ itself.
+    """
+    psi0 = rotations.log(q)
+    phi = np.linalg.norm(psi0, axis=-1)
+    axis = psi0 / np.where(phi > 0.0, phi, 1.0)[..., None]
+    k = np.where(phi > 0.0, np.round((np.sum(axis * d, axis=-1) - phi) / (2.0 * np.pi)), 0.0)
+    return psi0 + (2.0 * np.pi * k)[..., None] * axis
+
+
 @dataclass
 class Dirichlet:
     """Constrained DOFs (global, sorted; in the nodal frame where one is set) and their targets.
 
     Positions, tangents and fixed rotations: Ū(λ) = λ v. Prescribed rotations Λ(λ) = exp(λθ) Λ_0
     (θ a global rotation vector): the unknowns are ψ relative to the base triad Λ_n of the last
-    converged state, so their target is ψ = log(exp(λθ) Λ_0 Λ_nᵀ) (all three components).
+    converged state (at λ_n), so their target is a rotation vector of exp(λθ) Λ_0 Λ_nᵀ (all
+    three components), the one nearest the increment (λ − λ_n) θ: that increment itself when
+    Λ_n is on the path (exp(λθ) = exp((λ − λ_n)θ) exp(λ_nθ)), which may exceed π.
     """
 
     dofs: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
@@ -70,14 +92,19 @@ class Dirichlet:
     rot_index: np.ndarray = field(default_factory=lambda: np.zeros((0, 3), dtype=np.int64))
     rot_theta: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
-    def targets(self, lam, Q0, Qn):
-        """Ū(λ) for every constrained DOF, given the reference and base triads."""
+    def targets(self, lam, Q0, Qn, lam_base):
+        """Ū(λ) for every constrained DOF, given the reference triads Λ_0 and the base triads
+        Λ_n of the converged state at λ_n = ``lam_base``."""
         t = lam * self.values
         if self.rot_nodes.size:
             n = self.rot_nodes
-            q = rotations.multiply(rotations.multiply(rotations.exp(lam * self.rot_theta), Q0[n]),
-                                   rotations.conjugate(Qn[n]))
-            t[self.rot_index] = rotations.log(q)
+            increment = (lam - lam_base) * self.rot_theta
+            # exp(λ_nθ) Λ_0 Λ_nᵀ: the identity when Λ_n lies on the prescribed path.
+            off = rotations.multiply(rotations.multiply(rotations.exp(lam_base * self.rot_theta),
+                                                        Q0[n]), rotations.conjugate(Qn[n]))
+            on_path = np.linalg.norm(rotations.log(off), axis=-1) <= ON_PATH_TOL
+            psi = nearest_spin_vector(rotations.multiply(rotations.exp(increment), off), increment)
+            t[self.rot_index] = np.where(on_path[:, None], increment, psi)
         return t
 
 
@@ -142,35 +169,121 @@ def csr_pattern(block_dofs, lo, hi, mpi_comm=None):
     ranks, evaluated by one of them): those entries are sent to every rank, which keeps the
     ones in its rows, so each rank preallocates all that will be added to its rows.
     """
-    rows_all, cols_all, off_r, off_c = [], [], [], []
-    for dofs in block_dofs:
-        if dofs.size == 0:
-            continue
-        m, k = dofs.shape
-        rows = np.repeat(dofs, k, axis=1).ravel()
-        cols = np.tile(dofs, (1, k)).ravel()
-        mine = (rows >= lo) & (rows < hi)
-        rows_all.append(rows[mine])
-        cols_all.append(cols[mine])
-        off_r.append(rows[~mine])
-        off_c.append(cols[~mine])
+    blocks = [np.ascontiguousarray(d, dtype=np.int64) for d in block_dofs if d.size]
+    diag = np.arange(lo, hi, dtype=np.int64)  # Dirichlet rows keep their diagonal
+    pairs = [(diag, diag)]
     if mpi_comm is not None and mpi_comm.Get_size() > 1:
+        off_r, off_c = [], []
+        for dofs in blocks:
+            k = dofs.shape[1]
+            foreign = dofs[((dofs < lo) | (dofs >= hi)).any(axis=1)]
+            rows = np.repeat(foreign, k, axis=1).ravel()
+            cols = np.tile(foreign, (1, k)).ravel()
+            off = (rows < lo) | (rows >= hi)
+            off_r.append(rows[off])
+            off_c.append(cols[off])
         off = (np.concatenate(off_r) if off_r else np.zeros(0, np.int64),
                np.concatenate(off_c) if off_c else np.zeros(0, np.int64))
-        for r, c in mpi_comm.allgather(off):
-            mine = (r >= lo) & (r < hi)
-            rows_all.append(r[mine])
-            cols_all.append(c[mine])
-    diag = np.arange(lo, hi, dtype=np.int64)  # Dirichlet rows keep their diagonal
-    rows = np.concatenate(rows_all + [diag])
-    cols = np.concatenate(cols_all + [diag])
-    n_cols = np.int64(max(int(cols.max()) + 1, hi)) if cols.size else np.int64(hi)
-    key = np.unique(rows.astype(np.int64) * n_cols + cols)
-    r = key // n_cols
-    c = key % n_cols
-    counts = np.bincount(r - lo, minlength=hi - lo)
-    indptr = np.concatenate([[0], np.cumsum(counts)]).astype(PETSc.IntType)
-    return indptr, c.astype(PETSc.IntType)
+        pairs += mpi_comm.allgather(off)
+    # Counting sort by row of every entry (repeats included), then each row sorted and
+    # deduplicated in place: memory of one index per entry, no (row, col) key arrays.
+    counts = np.zeros(hi - lo, dtype=np.int64)
+    for dofs in blocks:
+        _count_block_rows(dofs, lo, hi, counts)
+    for r, _ in pairs:
+        _count_pair_rows(r, lo, hi, counts)
+    start = np.concatenate([[0], np.cumsum(counts)])
+    cols = np.empty(start[-1], dtype=PETSc.IntType)
+    pos = start[:-1].copy()
+    for dofs in blocks:
+        _fill_block_rows(dofs, lo, hi, pos, cols)
+    for r, c in pairs:
+        _fill_pair_rows(r, c, lo, hi, pos, cols)
+    indptr = _sort_unique_rows(start, cols)
+    return indptr.astype(PETSc.IntType), cols[:indptr[-1]].copy()
+
+
+@nb.njit(cache=True)
+def _count_block_rows(dofs, lo, hi, counts):
+    m, k = dofs.shape
+    for i in range(m):
+        for a in range(k):
+            if lo <= dofs[i, a] < hi:
+                counts[dofs[i, a] - lo] += k
+
+
+@nb.njit(cache=True)
+def _fill_block_rows(dofs, lo, hi, pos, cols):
+    m, k = dofs.shape
+    for i in range(m):
+        for a in range(k):
+            r = dofs[i, a] - lo
+            if 0 <= r < hi - lo:
+                for b in range(k):
+                    cols[pos[r] + b] = dofs[i, b]
+                pos[r] += k
+
+
+@nb.njit(cache=True)
+def _count_pair_rows(rows, lo, hi, counts):
+    for r in rows:
+        if lo <= r < hi:
+            counts[r - lo] += 1
+
+
+@nb.njit(cache=True)
+def _fill_pair_rows(rows, cols_in, lo, hi, pos, cols):
+    for i in range(rows.size):
+        r = rows[i] - lo
+        if 0 <= r < hi - lo:
+            cols[pos[r]] = cols_in[i]
+            pos[r] += 1
+
+
+@nb.njit(cache=True)
+def _sort_unique_rows(start, cols):
+    """Sort the columns of every row segment start[r]:start[r + 1] and drop repeats,
+    compacting to the front of ``cols``; returns the CSR row pointer."""
+    n = start.size - 1
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    w = 0
+    for r in range(n):
+        seg = cols[start[r]:start[r + 1]]
+        seg.sort()
+        for j in range(seg.size):
+            if j == 0 or seg[j] != seg[j - 1]:
+                cols[w] = seg[j]
+                w += 1
+        indptr[r + 1] = w
+    return indptr
+
+
+def coordinate_sizes(kinematics):
+    """Per DOF, the size of the coordinate it changes, in the reference configuration: |X| of
+    the node at position DOFs, |t_0| at tangent DOFs, 1 at rotation DOFs (ψ turns triads whose
+    entries are at most 1); and whether the current size adds |U| (positions, tangents:
+    additive DOFs; ψ is relative to the base triads)."""
+    n_dofs = kinematics.layout.n_dofs
+    size = np.ones(n_dofs)
+    additive = np.zeros(n_dofs)
+    ends = kinematics.end_nodes
+    size[kinematics.pos_dofs] = np.linalg.norm(kinematics.X[ends], axis=1)[:, None]
+    size[kinematics.tan_dofs] = np.linalg.norm(kinematics.tangents[ends], axis=1)[:, None]
+    additive[kinematics.pos_dofs] = 1.0
+    additive[kinematics.tan_dofs] = 1.0
+    return size, additive
+
+
+@nb.njit(cache=True)
+def _add_abs_matvec(K, m, out):
+    """out += |K| m for every block (no |K| temporary: the beam's are 21 × 21 per element)."""
+    n, k, _ = K.shape
+    for e in range(n):
+        for i in range(k):
+            acc = 0.0
+            for j in range(k):
+                acc += abs(K[e, i, j]) * m[e, j]
+            out[e, i] += acc
 
 
 class Assembler:
@@ -190,10 +303,16 @@ class Assembler:
         self.U = PETSc.Vec().createMPI((n_local, n), comm=comm)
         self.F = self.U.duplicate()
         self.W = self.U.duplicate()  # work vector (predictor BC increments, output)
+        self._absolute = self.U.duplicate()  # Σ_e (|r_e| + |K_e| m_e), see raw_residual
         self._bc_mine = (dirichlet.dofs >= self.lo) & (dirichlet.dofs < self.hi)
         self.bc_dofs = dirichlet.dofs[self._bc_mine]
         self.reaction = np.zeros(self.bc_dofs.size)
         self.force_scale = 0.0
+        self.roundoff_scale = 0.0
+        self._size, self._additive = coordinate_sizes(kinematics)
+        self._free_rows = np.ones(self.hi - self.lo, dtype=bool)
+        self._free_rows[self.bc_dofs - self.lo] = False
+        self.lam_base = 0.0  # λ_n of the base triads Λ_n (kept by the LoadStepper)
         self._cache = None
         self.J = None
         self._scatter = None
@@ -201,18 +320,20 @@ class Assembler:
 
     # -- pattern and ghosts -------------------------------------------------------------
     def rebuild_pattern(self):
-        """(Re)create the Jacobian with the exact pattern of the Terms' current blocks."""
+        """Preallocate the Jacobian with the exact pattern of the Terms' current blocks and
+        import their ghosts. The Mat is re-preallocated in place, so SNES and the KSP keep
+        it, also within a Newton solve; PETSc's nonzero state tells the LU factorization to
+        redo its analysis."""
         patterns = [p for t in self.terms for p in t.pattern()]
         indptr, indices = csr_pattern(patterns, self.lo, self.hi, self.comm.tompi4py())
-        if self.J is not None:
-            self.J.destroy()
-        n_local, n = self.hi - self.lo, self.layout.n_dofs
-        J = PETSc.Mat().create(comm=self.comm)
-        J.setSizes(((n_local, n), (n_local, n)))
-        J.setType(PETSc.Mat.Type.AIJ)
+        if self.J is None:
+            n_local, n = self.hi - self.lo, self.layout.n_dofs
+            self.J = PETSc.Mat().create(comm=self.comm)
+            self.J.setSizes(((n_local, n), (n_local, n)))
+            self.J.setType(PETSc.Mat.Type.AIJ)
+        J = self.J
         J.setPreallocationCSR((indptr, indices))
         J.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, True)
-        self.J = J
         self._pattern_nnz = indices.size
         ghosts = [np.asarray(t.ghost_dofs(), dtype=np.int64) for t in self.terms]
         g = np.unique(np.concatenate(ghosts)) if ghosts else np.zeros(0, dtype=np.int64)
@@ -230,7 +351,7 @@ class Assembler:
     def bc_target(self, lam):
         """Ū(λ) at the constrained DOFs this rank owns."""
         kin = self.kinematics
-        return self.dirichlet.targets(lam, kin.Q0, kin.Qn)[self._bc_mine]
+        return self.dirichlet.targets(lam, kin.Q0, kin.Qn, self.lam_base)[self._bc_mine]
 
     def view(self, X):
         self._scatter.scatter(X, self._ghost_vec, addv=PETSc.InsertMode.INSERT_VALUES,
@@ -271,21 +392,48 @@ class Assembler:
         """Forget the cached blocks (Term state such as contact history changed)."""
         self._cache = None
 
+    def _absolute_contribution(self, b, view):
+        """|r_e| + |K_e| m_e of a block, m_e the current sizes of its coordinates (|X| + |u|,
+        |t_0| + |Δt|, 1 for ψ): the size of the terms whose sum r_e is, and of the change of
+        r_e when every coordinate moves by its own round-off."""
+        out = np.abs(b.r)
+        if b.K is not None and b.dofs.size:
+            m = self._size[b.dofs] + self._additive[b.dofs] * np.abs(view.values(b.dofs))
+            _add_abs_matvec(np.ascontiguousarray(b.K), m, out)
+        return out
+
     def raw_residual(self, X, F, lam):
-        """F = f_int + f_contact + f_coupling − f_ext on every DOF; keeps the reactions."""
+        """F = f_int + f_contact + f_coupling − f_ext on every DOF; keeps the reactions, the
+        force scale and the round-off scale of the convergence test.
+
+        Round-off scale: ‖Σ_e (|r_e| + |K_e| m_e)‖ over the free rows, the blocks assembled
+        in absolute value into a work vector. Computing r_e loses ε_mach of the terms it adds
+        (|r_e|) and ε_mach of every coordinate it reads (|K_e| m_e: N = EA Γ of a wire far from
+        the origin, a penalty force ε_C g with g a difference of coordinates), so no residual
+        can be trusted below a small multiple of ε_mach times this.
+        """
         blocks = self._blocks(X, lam)
+        view = self._cache[1]
         with self.timers.section("assembly"):
             F.zeroEntries()
+            A = self._absolute
+            A.zeroEntries()
             for b in blocks:
-                F.setValues(b.dofs.ravel().astype(PETSc.IntType), b.r.ravel(),
+                idx = b.dofs.ravel().astype(PETSc.IntType)
+                F.setValues(idx, b.r.ravel(), addv=PETSc.InsertMode.ADD_VALUES)
+                A.setValues(idx, self._absolute_contribution(b, view).ravel(),
                             addv=PETSc.InsertMode.ADD_VALUES)
             F.assemble()
+            A.assemble()
             arr = F.getArray(readonly=True)
             self.reaction = arr[self.bc_dofs - self.lo].copy()
+            free = A.getArray(readonly=True)[self._free_rows]
             # Force scale of the convergence test: reactions plus the applied forces.
-            local = float(self.reaction @ self.reaction) + sum(
+            force2 = float(self.reaction @ self.reaction) + sum(
                 t.applied_force_norm2(lam) for t in self.terms if hasattr(t, "applied_force_norm2"))
-            self.force_scale = np.sqrt(self.comm.tompi4py().allreduce(local))
+            force2, roundoff2 = self.comm.tompi4py().allreduce(np.array([force2, free @ free]))
+            self.force_scale = np.sqrt(force2)
+            self.roundoff_scale = np.sqrt(roundoff2)
 
     def residual(self, X, F, lam):
         """The raw residual with the constrained rows replaced by U − Ū(λ)."""
@@ -297,9 +445,22 @@ class Assembler:
             arr[idx] = x[idx] - self.bc_target(lam)
             F.setArray(arr)
 
+    def refresh_pattern(self):
+        """Re-preallocate when a Term's pattern grew (it sets ``changed``), e.g. a contact
+        pair that became active outside its pattern in a Newton iteration; collective.
+        True if the pattern was rebuilt."""
+        grown = [t for t in self.terms if getattr(t, "changed", False)]
+        for t in grown:
+            t.changed = False
+        if not self.comm.tompi4py().allreduce(len(grown)):
+            return False
+        self.rebuild_pattern()
+        return True
+
     def raw_jacobian(self, X, J, lam):
         blocks = self._blocks(X, lam)
         with self.timers.section("assembly"):
+            self.refresh_pattern()  # J is self.J: the blocks may reach beyond its pattern
             J.zeroEntries()
             for b in blocks:
                 if b.K is None or b.dofs.size == 0:

@@ -52,11 +52,50 @@ def check_model(scene, model):
                                           n_if=b.interweave.every)
         checks["crossings"] = len(crossings)
         checks["clearance"] = (f"min {crossings.min_clearance:.4g} mm between crossing wires "
-                               f"(d − 2 r_w, at {crossings.describe(crossings.argmin())})")
+                               f"(d − 2 r_w, at {crossings.describe(crossings.argmin())})"
+                               if len(crossings) else
+                               "no crossing wires come within the clearance search distance")
+    if scene.contact.beam_to_surface is not None:
+        check_tube_encloses(scene, model, _tube(scene))
     for i, (pairs, _, dist) in enumerate(coupling_pairs(scene, model)):
         checks[f"couplings[{i}]"] = (f"{len(pairs)} node pairs, initially at most {dist:.4g} mm "
                                      "apart")
     return checks
+
+
+def _tube(scene):
+    """TubeContact of ``contact.beam_to_surface`` (ModelError naming a bad motion)."""
+    from fdpetsc.surface.term import tube_from_scene
+
+    bs = scene.contact.beam_to_surface
+    try:
+        return tube_from_scene(bs.surface, scene.surfaces[bs.surface], bs)
+    except ValueError as exc:
+        raise ModelError(str(exc)) from exc
+
+
+def check_tube_encloses(scene, model, tube):
+    """The tube holds the wires at λ = 0: the contact gap g (docs/surface.md) is ≥ 0 at every
+    Gauss point within the tube's axial span, and at least one Gauss point is in it."""
+    name = scene.contact.beam_to_surface.surface
+    lay, kin = model.layout, model.kinematics
+    elements = np.arange(lay.n_elements)
+    _, _, info = tube.evaluate(kin.reference_centerline(elements), kin.l_e,
+                               model.wire_radius[lay.elem_wire], 0.0)
+    gap = info["gap"]
+    where = f"surfaces.{name}"
+    if np.isnan(gap).all():
+        raise ModelError(f"{where}: no wire lies inside the tube (axis, length), so "
+                         "contact.beam_to_surface would never act")
+    e, g = np.unravel_index(np.nanargmin(gap), gap.shape)
+    # Round-off allowance: a wire built exactly touching the wall may compute g = -1e-16.
+    if gap[e, g] < -1e-9 * tube.inner_radius:
+        w = lay.elem_wire[e]
+        owner = "braid" if model.wire_family[w] else f"beams[{w}]"
+        raise ModelError(f"{where}: does not enclose wire {model.wire_names[w]} ({owner}) "
+                         f"at λ = 0: it reaches {-gap[e, g]:.4g} mm beyond the inner surface "
+                         f"(inner_radius {tube.inner_radius:g} mm) at ξ = {info['X'][e, g]:.4g} "
+                         f"mm along the axis ({int(np.sum(gap < 0))} Gauss points outside)")
 
 
 def build_problem(comm, scene, model):
@@ -70,14 +109,10 @@ def build_problem(comm, scene, model):
 
         terms.append(BeamToBeamContact(model, rank, contact.beam_to_beam, comm, timers))
     if contact.beam_to_surface is not None:
-        from fdpetsc.surface.term import BeamToSurfaceContact, tube_from_scene
+        from fdpetsc.surface.term import BeamToSurfaceContact
 
-        bs = contact.beam_to_surface
-        try:
-            tube = tube_from_scene(bs.surface, scene.surfaces[bs.surface], bs.gauss_points)
-        except ValueError as exc:
-            raise ModelError(str(exc)) from exc
-        terms.append(BeamToSurfaceContact(model, rank, tube, bs.penalty, comm))
+        terms.append(BeamToSurfaceContact(model, rank, _tube(scene),
+                                          contact.beam_to_surface.penalty, comm))
     if scene.couplings:
         from fdpetsc.coupling import PositionalCoupling
 

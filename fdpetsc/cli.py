@@ -1,4 +1,4 @@
-"""Command line: ``fdpetsc run|check|geometry|post``.
+"""Command line: ``fdpetsc run|check|geometry|post|sweep|study``.
 
 Exit status: 0 done; 2 bad input (the message names the key or value, nothing is written);
 1 the solve failed (run.json says why, every converged step is kept).
@@ -6,7 +6,8 @@ Exit status: 0 done; 2 bad input (the message names the key or value, nothing is
 Arguments after the scene that start with ``-`` and are not fdpetsc's own options go to the
 PETSc options database (``fdpetsc run scene.yaml -snes_monitor -ksp_type gmres``).
 ``--np N`` relaunches the command under ``mpirun -n N`` with the settings Open MPI needs on
-this kind of machine (run as root, more ranks than cores).
+this kind of machine (run as root, more ranks than cores). ``sweep`` and ``study`` run in one
+process and pass ``--np N`` (and PETSc options) on to the ``fdpetsc run`` of every variant.
 """
 import argparse
 import os
@@ -33,13 +34,55 @@ def _parser():
                         help="run on N MPI ranks (relaunches under mpirun)")
         return sp
 
-    add("run", "solve the scene from λ = 0 to 1, writing output as it goes")
+    add("run", "solve the scene from λ = 0 to 1, writing output as it goes").add_argument(
+        "--restart", action="store_true",
+        help="continue from the last converged step in the output directory (checkpoint.h5)")
     add("check", "validate the scene and print the model summary (writes nothing)", out=False)
     add("geometry", "build the model and write its reference configuration (step 0)")
     sp = sub.add_parser("post", help="post-process an output directory",
                         description="post-process an output directory (reads only DIR)")
     sp.add_argument("dir", metavar="DIR", help="output directory of a run")
+    _add_variant_commands(sub)
     return p
+
+
+def _count(text):
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1 (got {text!r})")
+    return n
+
+
+def _add_variant_commands(sub):
+    """``sweep`` and ``study`` (docs/sweep.md). Their ``--np`` is stored as ``ranks``: it is
+    for the variants' runs, not a relaunch of the command itself."""
+    text = ("run a base scene over a grid of scene key values, each point a separate "
+            "fdpetsc run; gather OUT/sweep.csv and plots (docs/sweep.md)")
+    sp = sub.add_parser("sweep", help="run a base scene over a grid of key values",
+                        description=text)
+    sp.add_argument("sweep", nargs="?", metavar="SWEEP.yaml", help="sweep file (docs/sweep.md)")
+    sp.add_argument("--out", metavar="DIR", help="sweep directory (overrides the file's out)")
+    sp.add_argument("--slurm", action="store_true",
+                    help="write the points and OUT/sweep.sbatch (a Slurm job array); run nothing")
+    sp.add_argument("--np", dest="ranks", type=_count, metavar="N", default=None,
+                    help="run every point on N MPI ranks")
+    sp.add_argument("--jobs", type=_count, metavar="J", default=1,
+                    help="run J points at a time (default 1; with --slurm: at most J array "
+                         "tasks at a time)")
+    sp.add_argument("--gather", metavar="DIR",
+                    help="only gather DIR/sweep.csv and plots from the points that finished")
+    text = ("run a case over ladders of settings (one key at a time), measure a quantity's "
+            "error against a reference and the wall time, recommend the cheapest setting "
+            "within a tolerance (docs/sweep.md)")
+    sp = sub.add_parser("study", help="error against cost over ladders of settings",
+                        description=text)
+    sp.add_argument("study", metavar="STUDY.yaml", help="study file (docs/sweep.md)")
+    sp.add_argument("--out", metavar="DIR", help="study directory (overrides the file's out)")
+    sp.add_argument("--np", dest="ranks", type=_count, metavar="N", default=None,
+                    help="run every run on N MPI ranks")
 
 
 def mpirun_command(n, argv):
@@ -96,6 +139,16 @@ def main(argv=None):
                if not a.startswith("-") and (i == 0 or not petsc_args[i - 1].startswith("-"))]
     if unknown:
         parser.error(f"unrecognized arguments: {' '.join(unknown)}")
+    if args.command == "sweep" and (args.sweep is None) == (args.gather is None):
+        parser.error("sweep needs a sweep file or --gather DIR (not both)")
+    if args.command == "sweep" and args.gather and (args.slurm or args.out or args.ranks):
+        parser.error("sweep --gather DIR takes no --out, --slurm or --np")
+    if args.command in ("sweep", "study"):
+        from mpi4py import MPI
+
+        if MPI.COMM_WORLD.Get_size() > 1:
+            parser.error(f"{args.command} runs in one process (not under mpirun); --np N runs "
+                         "each variant on N ranks")
     if getattr(args, "np", None):
         from mpi4py import MPI
 
@@ -112,6 +165,17 @@ def main(argv=None):
 
     if args.command == "post":
         return driver.post(args.dir)
+    if args.command == "run":
+        return driver.run(args.scene, args.out, restart=args.restart)
+    if args.command == "sweep":
+        from fdpetsc import sweep
+
+        return sweep.command(args.sweep, args.out, args.slurm, args.ranks, args.jobs,
+                             args.gather, petsc_args)
+    if args.command == "study":
+        from fdpetsc import study
+
+        return study.command(args.study, args.out, args.ranks, petsc_args)
     return getattr(driver, args.command)(args.scene, getattr(args, "out", None))
 
 

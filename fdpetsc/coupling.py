@@ -101,3 +101,10 @@ class PositionalCoupling:
         r1, r2 = self.positions(view)
         return [Blocks(self.dofs, residual(r1 - self.offset, r2, self.eps),
                        self.K.copy() if want_K else None)]
+
+    def checkpoint(self):
+        """State between steps for a restart: none (pairs and penalties come from the scene)."""
+        return {}
+
+    def restore(self, state):
+        """Nothing to restore."""

@@ -40,18 +40,23 @@ def prepare(scene_path, out=None):
     from fdpetsc.geometry import GeometryError
     from fdpetsc.model import ModelError, build_model
     from fdpetsc.scene import SceneError, load_scene
+    from fdpetsc.scene._check import writable_dir
 
     comm = _comm()
     try:
         scene = load_scene(scene_path)
+        out_dir = writable_dir(os.path.abspath(out), "--out") if out else \
+            writable_dir(str(scene.output.dir), "output.dir")
         model = build_model(scene, comm.getSize())
         from fdpetsc.build import build_problem, check_model
 
         checks = check_model(scene, model)
         problem = build_problem(comm, scene, model)
     except (SceneError, ModelError, GeometryError) as exc:
-        raise BadInput(str(exc)) from exc
-    out_dir = os.path.abspath(out) if out else str(scene.output.dir)
+        message, file = str(exc), getattr(exc, "file", None)
+        if file and not exc.path and file not in message:  # about the file as a whole
+            message = f"{file}: {message}"
+        raise BadInput(message) from exc
     return scene, model, problem, checks, out_dir
 
 
@@ -140,23 +145,59 @@ def _run_summary(scene, model, problem, stepper, status, checks, message=None, l
                         "radius": b.radius, "length": b.length,
                         "pitch_angle_deg": b.pitch_angle_deg, "wire_radius": b.wire_radius,
                         "E": b.material.E, "G": b.material.G}
+    if scene.surfaces:
+        # What post-processing needs of the tubes (docs/output.md); beam_to_surface marks
+        # the tube the wires touch.
+        from fdpetsc.surface.term import motion_spec
+
+        bs = scene.contact.beam_to_surface
+        out["surfaces"] = {
+            name: {"type": s.type, "axis": {"start": list(s.axis.start),
+                                            "direction": list(s.axis.direction)},
+                   "length": s.length, "inner_radius": s.inner_radius, "thickness": s.thickness,
+                   "motion": motion_spec(s.motion),
+                   "beam_to_surface": bs is not None and bs.surface == name}
+            for name, s in scene.surfaces.items()}
     if message is not None:
         out["message"] = message
         out["last_converged_step"] = last
     return out
 
 
-def run(scene_path, out=None):
-    from fdpetsc.solver import LoadStepper, SolveFailed
+def run(scene_path, out=None, restart=False):
+    """Solve the scene; with ``restart`` continue from the output directory's checkpoint."""
+    from fdpetsc import checkpoint
+    from fdpetsc.output import Output
+    from fdpetsc.solver import LoadStepper, SolveFailed, StepRecord
 
     prepared = _prepare_or_report(scene_path, out)
     if prepared is None:
         return EXIT_BAD_INPUT
     scene, model, problem, checks, out_dir = prepared
+    digest = checkpoint.scene_digest(scene)
+    saved = None
+    if restart:
+        try:
+            saved = checkpoint.load(_comm().tompi4py(), out_dir, scene, problem.term_names)
+        except checkpoint.CheckpointError as exc:
+            _error(exc)
+            return EXIT_BAD_INPUT
+        problem.restore(saved["problem"])
+    stepper = LoadStepper(problem, scene.solver, log=_say)
+    if saved is not None:
+        stepper.restore(saved["stepper"])
+        if stepper.finished:
+            _say(f"{out_dir}: the run already converged (step {stepper.steps_done}, "
+                 f"λ = {stepper.lam:.6g}); nothing to do")
+            return EXIT_OK
     for line in _summary_lines(scene, model, problem, checks):
         _say(line)
-    output = _make_output(scene, model, problem, out_dir)
-    stepper = None
+    if saved is None:
+        output = _make_output(scene, model, problem, out_dir)
+    else:
+        output = Output(out_dir, _comm().getRank(), model.reference_arrays(),
+                        [m.name for m in scene.output.monitors], scene.output.vtu,
+                        scene.output.every, scene.output.hdf5, resume_step=stepper.steps_done)
 
     def write(rec):
         with problem.timers.section("output"):
@@ -165,26 +206,34 @@ def run(scene_path, out=None):
             output.write_step(rec.step, rec.load_factor, rec.iterations, rec.wall_s, fields, monitors,
                               attrs=problem.step_attrs() if rec.step else {})
             output.write_summary(_run_summary(scene, model, problem, stepper, "running", checks))
+            # After the step's output: the checkpoint never names a step not fully written.
+            checkpoint.save(out_dir, digest, problem, stepper)
 
-    from fdpetsc.solver import StepRecord
-
-    stepper = LoadStepper(problem, scene.solver, on_step=write, log=_say)
-    write(StepRecord(0, 0.0, 0.0, 0, 0.0, 0, 0.0, []))
+    stepper.on_step = write
+    if saved is None:
+        write(StepRecord(0, 0.0, 0.0, 0, 0.0, 0, 0.0, []))
+    else:
+        _say(f"restarted from step {stepper.steps_done} at λ = {stepper.lam:.6f} (checkpoint "
+             f"written on {saved['ranks']} rank(s)); next Δλ = {stepper.dlam:.3e}")
+        output.write_summary(_run_summary(scene, model, problem, stepper, "running", checks))
     try:
         stepper.run()
     except SolveFailed as exc:
         output.write_summary(_run_summary(scene, model, problem, stepper, "failed", checks,
                                           str(exc), exc.last_converged_step))
+        output.close()
         _error(f"{exc} (every converged step is kept in {out_dir})")
         return EXIT_FAILED
     output.write_summary(_run_summary(scene, model, problem, stepper, "converged", checks))
+    output.close()
     _say(f"converged: {stepper.steps_done} steps, {stepper.total_iterations} Newton iterations, "
          f"{stepper.total_cuts} cuts; output in {out_dir}")
     return EXIT_OK
 
 
 def post(out_dir):
-    from fdpetsc.post import braid, listing
+    """Post-process an output directory (rank 0 writes; docs/postprocessing.md)."""
+    from fdpetsc.post import listing, summary
 
     if not os.path.isdir(out_dir):
         _error(f"{out_dir}: no such output directory")
@@ -195,6 +244,11 @@ def post(out_dir):
     for line in listing.describe(out_dir):
         _say(line)
     if _comm().getRank() == 0:
-        for name in braid.write(out_dir):
+        files, skipped, notes = summary.write_all(out_dir)
+        for name in files:
             _say(f"wrote      {os.path.join(out_dir, name)}")
+        for name, reason in skipped.items():
+            _say(f"skipped    {name}: {reason}")
+        for note in notes:
+            _say(f"note       {note}")
     return EXIT_OK

@@ -56,3 +56,10 @@ class NodalLoads:
             r, K = element.moment_load(view.values(self.moment_dofs), lam * self.moments)
             out.append(Blocks(self.moment_dofs, r, K))
         return out
+
+    def checkpoint(self):
+        """State between steps for a restart: none (dead loads scaled by λ)."""
+        return {}
+
+    def restore(self, state):
+        """Nothing to restore."""

@@ -13,7 +13,8 @@ from fdpetsc.geometry import braid as braid_geometry
 from fdpetsc.geometry import curves
 from fdpetsc.geometry.discretize import discretize
 from fdpetsc.kinematics import Kinematics
-from fdpetsc.layout import build_layout
+from fdpetsc.layout import END_NODE_DOFS, MIDDLE_NODE_DOFS, build_layout
+from fdpetsc.scene._check import INT_MAX
 
 
 class ModelError(Exception):
@@ -107,10 +108,45 @@ def braid_parameters(b):
         elements_per_wire=b.elements_per_wire)
 
 
+def _check_size(scene):
+    """The DOF count must fit PETSc's 32-bit indices; checked before anything is allocated."""
+    def dofs(n_elements):  # a wire of N elements: N + 1 end nodes and N middle nodes
+        return (n_elements + 1) * END_NODE_DOFS + n_elements * MIDDLE_NODE_DOFS
+    parts = [(f"beams[{i}].elements", "", dofs(b.elements)) for i, b in enumerate(scene.beams)]
+    if scene.braid is not None:
+        parts.append(("braid", " (2 braid.wires_per_family wires of braid.elements_per_wire)",
+                      2 * scene.braid.wires_per_family * dofs(scene.braid.elements_per_wire)))
+    total = sum(n for _, _, n in parts)
+    if total > INT_MAX:
+        key, what, n = max(parts, key=lambda part: part[2])
+        raise ModelError(f"{key}: the model would have {total:.4g} DOFs, {n:.4g} of them from "
+                         f"here{what}: more than PETSc's 32-bit indices hold ({INT_MAX})")
+
+
+def _geometry(where, make):
+    """make() with floating-point traps: an overflow or invalid operation while building a
+    wire, or a non-finite result, means numbers beyond what double precision represents."""
+    try:
+        with np.errstate(over="raise", invalid="raise", divide="raise"):
+            wires = make()
+    except FloatingPointError as exc:
+        raise ModelError(f"{where}: the geometry cannot be computed in double precision "
+                         f"({exc}): check the magnitudes of its lengths and coordinates") from None
+    for w in wires:
+        if not all(np.isfinite(a).all() for a in (w.X, w.tangents, w.Q, w.l_e)) or \
+                not (w.l_e > 0).all():
+            raise ModelError(f"{where}: the geometry of wire {w.name} is degenerate in double "
+                             "precision (non-finite or zero-length elements): check the "
+                             "magnitudes of its lengths and coordinates")
+    return wires
+
+
 def build_model(scene, n_ranks=1):
+    _check_size(scene)
     wires, radius, CF, CM, names = [], [], [], [], []
-    for b in scene.beams:
-        w = discretize(scene_curve(b.curve), b.elements, b.name)
+    for i, b in enumerate(scene.beams):
+        w, = _geometry(f"beams[{i}].curve",
+                       lambda: [discretize(scene_curve(b.curve), b.elements, b.name)])
         cf, cm = section_stiffness(b.section, b.material)
         r = b.section.contact_radius
         wires.append(w)
@@ -121,7 +157,7 @@ def build_model(scene, n_ranks=1):
     if scene.braid is not None:
         params = braid_parameters(scene.braid)
         cf, cm = section_stiffness(scene.braid.section, scene.braid.material)
-        for w in braid_geometry.braid_wires(params):
+        for w in _geometry("braid", lambda: braid_geometry.braid_wires(params)):
             wires.append(w)
             radius.append(scene.braid.wire_radius)
             CF.append(np.tile(cf, (w.n_elements, 1)))
@@ -170,9 +206,14 @@ def resolve_node_set(model, name, spec):
     if window is not None:
         if getattr(spec, "beam", None) is not None:  # arc length from the beam's start
             coord = model.wires[wires[0]].s[nodes - lay.node_offset[wires[0]]]
+            span = f"beams[{wires[0]}] ('{spec.beam}') spans arc length"
         else:  # the braid axis is z
             coord = X[nodes, 2]
-        nodes = nodes[(coord >= window[0]) & (coord <= window[1])]
-    if nodes.size == 0:
-        raise ModelError(f"node_sets.{name}: selects no node")
+            span = "the braid (braid.length) spans z ="
+        inside = nodes[(coord >= window[0]) & (coord <= window[1])]
+        if inside.size == 0:
+            raise ModelError(f"node_sets.{name}: selects no node: no node lies in the "
+                             f"axial_window [{window[0]:g}, {window[1]:g}]; {span} "
+                             f"{coord.min():.6g} to {coord.max():.6g} mm")
+        nodes = inside
     return np.unique(nodes)

@@ -4,6 +4,8 @@ nodal fields and monitors of a converged state.
 Only what the scene asks for is built: no loads Term without loads, no contact search without
 ``contact.beam_to_beam``, no surface without ``contact.beam_to_surface``.
 """
+import time
+
 import numpy as np
 
 import fdpetsc  # noqa: F401
@@ -288,3 +290,35 @@ class Problem:
             if hasattr(t, "report"):
                 out.update(t.report())
         return out
+
+    # restart ----------------------------------------------------------------------------------
+    def checkpoint(self):
+        """The converged state for a restart (collective; rank 0 gets it, None elsewhere): the
+        gathered U, the base triads Λ_n, λ, the timers and each Term's ``checkpoint()``. A
+        Term's arrays are its rows on each rank, concatenated in rank order (so they must
+        carry what identifies them, e.g. pair keys); its other values are rank 0's."""
+        U = self.gather(self.assembler.U)
+        parts = [self.comm.tompi4py().gather(t.checkpoint()) for t in self.terms]
+        if self.rank != 0:
+            return None
+        terms = {f"{i:02d}": {k: np.concatenate([p[k] for p in ranks]) if isinstance(v, np.ndarray)
+                              else v for k, v in ranks[0].items()}
+                 for i, ranks in enumerate(parts)}
+        return {"U": U, "Qn": self.model.kinematics.Qn.copy(), "lam": self.lam,
+                "term_names": self.term_names, "terms": terms,
+                "timers": dict(self.timers.seconds), "wall_total": self.timers.summary()["total"]}
+
+    def restore(self, state):
+        """Continue from a ``checkpoint()`` state, on any number of ranks (every rank gets the
+        whole state; each Term keeps its rows). The Jacobian is preallocated again for the
+        restored block patterns."""
+        asm = self.assembler
+        asm.U.setArray(state["U"][asm.lo:asm.hi])
+        self.model.kinematics.Qn[:] = state["Qn"]
+        self.lam = state["lam"]
+        for i, t in enumerate(self.terms):
+            t.restore(state["terms"][f"{i:02d}"])
+        asm.rebuild_pattern()
+        asm.invalidate()
+        self.timers.seconds.update(state["timers"])
+        self.timers.start = time.perf_counter() - state["wall_total"]

@@ -6,8 +6,9 @@ R(U; λ) = 0 for each increment. Around it an adaptive controller
 - predicts each increment with the tangent at the last converged state, carrying the load
   and prescribed-displacement increments through it (``Assembler.tangent_predictor``),
 - cuts the increment by ``cut_factor`` when SNES diverges or needs more than
-  ``max_iterations`` iterations, restoring the last converged state (at most ``max_cuts``
-  consecutive cuts, and never below ``min_step``),
+  ``max_iterations`` iterations, or when a Term finds the converged state inadmissible
+  (wires crossed where contact has no force), restoring the last converged state (at most
+  ``max_cuts`` consecutive cuts, and never below ``min_step``),
 - grows it by ``grow_factor`` (up to ``max_step``) after a step that took at most
   ``easy_iterations`` iterations,
 - rebases the nodal triads after every converged increment and hands the step to the output.
@@ -96,9 +97,6 @@ class LoadStepper:
         self.on_step = on_step
         self.log = log if problem.comm.getRank() == 0 else (lambda *a, **k: None)
         self.lam = 0.0
-        model = problem.model
-        self.residual_floor = 30.0 * np.finfo(float).eps * float(model.CF[:, 0].max()) * math.sqrt(
-            model.layout.n_dofs)
         self._lam_target = 0.0
         applied = _apply_scene_options({"snes_linesearch_type": settings.line_search,
                                         **dict(settings.petsc_options or {})})
@@ -113,6 +111,8 @@ class LoadStepper:
             lo, hi = self.assembler.lo, self.assembler.hi
             pos = kin.pos_dofs.ravel()
             self._position_dofs = pos[(pos >= lo) & (pos < hi)] - lo
+            self._prescribed_position_dofs = np.intersect1d(self._position_dofs,
+                                                            self.assembler.bc_dofs - lo)
             snes.setLineSearchPreCheck(self._limit_increment)
         self.limited_iterations = 0
         snes.setFromOptions()
@@ -123,6 +123,7 @@ class LoadStepper:
         self.total_iterations = 0
         self.total_cuts = 0
         self.steps_done = 0
+        self.dlam = 1.0 / settings.steps  # the next increment Δλ
 
     # SNES callbacks -------------------------------------------------------------------------
     def _residual(self, snes, X, F):
@@ -131,14 +132,22 @@ class LoadStepper:
         except FloatingPointError:
             F.set(np.nan)
 
+    @property
+    def residual_floor(self):
+        """ε_mach ‖Σ_e (|r_e| + |K_e| m_e)‖ at the last residual evaluated (the Assembler's
+        round-off scale): 5–17 times the level where Newton stagnates on round-off, measured
+        for a 15 µm wire at 0 and 10 mm from the origin and a wall with ε_C = 1e10."""
+        return np.finfo(float).eps * self.assembler.roundoff_scale
+
     def _converged(self, snes, it, norms):
-        """|R| ≤ atol, or |R| ≤ rtol · (|reactions| + |applied loads|).
+        """|R| ≤ atol, or |R| ≤ rtol · (|reactions| + |applied loads|), or |R| ≤ the
+        round-off floor.
 
         SNES's own relative test compares with the first residual of the increment, which
         after a predictor is dominated by the stiff axial modes of slender wires
-        (EA/(EI/l²) ~ (l/R)²) and would accept unconverged states. Below
-        ``residual_floor`` = 30 ε_mach EA_max √n_dofs the residual is round-off of N = EA Γ
-        and cannot decrease further, so it counts as converged.
+        (EA/(EI/l²) ~ (l/R)²) and would accept unconverged states. The residual cannot be
+        computed more accurately than ``residual_floor``, the round-off of its own terms and
+        of the coordinates they read, so below it the state counts as converged.
         """
         fnorm = norms[2]
         R = PETSc.SNES.ConvergedReason
@@ -156,17 +165,32 @@ class LoadStepper:
             return R.DIVERGED_MAX_IT
         return R.CONVERGED_ITERATING
 
+    def _largest_move(self, Y, dofs):
+        y = Y.getArray(readonly=True)
+        m = float(np.abs(y[dofs]).max()) if dofs.size else 0.0
+        return self.problem.comm.tompi4py().allreduce(m, op=_mpi_max())
+
     def _limit_increment(self, X, Y):
         """Scale the Newton increment Y so no centerline point moves more than
         ``max_increment`` in one iteration (contact: a step that carries wires far past each
         other before their contact is seen cannot be taken back by Newton)."""
-        y = Y.getArray(readonly=True)
-        m = float(np.abs(y[self._position_dofs]).max()) if self._position_dofs.size else 0.0
-        m = self.problem.comm.tompi4py().allreduce(m, op=_mpi_max())
+        m = self._largest_move(Y, self._position_dofs)
         if m > self.s.max_increment:
             Y.scale(self.s.max_increment / m)
             self.limited_iterations += 1
         return True
+
+    def _limit_predictor(self, dU):
+        """The predictor is a Newton step too: a tube closing in on a braid that its tangent
+        does not yet hold sends it millimetres away. Its free part may move a point by
+        ``max_increment`` more than the largest prescribed displacement increment (which the
+        Dirichlet rows then restore exactly)."""
+        prescribed = self._largest_move(dU, self._prescribed_position_dofs)
+        limit = max(self.s.max_increment, prescribed)
+        m = self._largest_move(dU, self._position_dofs)
+        if m > limit:
+            dU.scale(limit / m)
+            self.limited_iterations += 1
 
     def _jacobian(self, snes, X, J, P):
         self.assembler.jacobian(X, P, self._lam_target)
@@ -179,6 +203,8 @@ class LoadStepper:
     def _solve_increment(self, U, U_n, target):
         """Tangent predictor from U_n, then SNES; returns (reason, iterations, |R| history)."""
         self.assembler.tangent_predictor(U_n, target, self.snes.getKSP(), self._dU)
+        if self.s.max_increment is not None:
+            self._limit_predictor(self._dU)
         U.axpy(1.0, self._dU)
         self.assembler.impose_dirichlet(U, target)
         self.snes.setConvergenceHistory(length=self.s.max_iterations + 1, reset=True)
@@ -193,10 +219,10 @@ class LoadStepper:
         U = self.assembler.U
         U_n = U.duplicate()
         self._dU = U.duplicate()
-        dlam = 1.0 / s.steps
+        dlam = self.dlam
         consecutive_cuts = 0
         step = self.steps_done
-        while self.lam < 1.0 - 1e-12:
+        while not self.finished:
             dlam = min(dlam, 1.0 - self.lam)
             target = self.lam + dlam
             if 1.0 - target < 1e-9:
@@ -221,7 +247,9 @@ class LoadStepper:
                 U_n.copy(U)
                 if self.problem.begin_retry(U):
                     self._use_new_jacobian()
-            if reason > 0 and finite:
+            converged = reason > 0 and finite
+            inadmissible = self._inadmissible() if converged else ""
+            if converged and not inadmissible:
                 dlam_prev = target - self.lam
                 self.problem.accept_step(U)
                 self.lam = target
@@ -233,11 +261,14 @@ class LoadStepper:
                 note = "".join(f"  {k} {v:.4g}" for k, v in self.problem.step_attrs().items())
                 self.log(f"step {step:4d}  λ = {target:.6f}  Δλ = {dlam_prev:.3e}  "
                          f"iterations {its:2d}  |R| = {rec.residual:.3e}  {wall:.2f} s{note}")
+                for warning in self._step_warnings():
+                    self.log(f"step {step:4d}  warning: {warning}")
                 consecutive_cuts = 0
-                if self.on_step is not None:
-                    self.on_step(rec)
                 if its <= s.easy_iterations:
                     dlam = min(dlam * s.grow_factor, s.max_step)
+                self.dlam = dlam  # before on_step: a checkpoint written there holds the next Δλ
+                if self.on_step is not None:
+                    self.on_step(rec)
             else:
                 U_n.copy(U)
                 self.problem.reject_step()
@@ -245,9 +276,11 @@ class LoadStepper:
                 consecutive_cuts += 1
                 why = PETSc.SNES.ConvergedReason()
                 names = {getattr(why, n): n for n in dir(why) if not n.startswith("_")}
-                reason_name = names.get(reason, str(reason)) if finite else "non-finite residual"
+                reason_name = (inadmissible or names.get(reason, str(reason)) if finite
+                               else "non-finite residual")
                 new = dlam * s.cut_factor
-                self.log(f"step {step + 1:4d}  λ = {target:.6f}  not converged ({reason_name}, "
+                status = "rejected" if inadmissible else "not converged"
+                self.log(f"step {step + 1:4d}  λ = {target:.6f}  {status} ({reason_name}, "
                          f"{its} iterations): cutting Δλ {dlam:.3e} → {new:.3e}")
                 if new < s.min_step or consecutive_cuts > s.max_cuts:
                     limit = (f"below min_step = {s.min_step:g}" if new < s.min_step
@@ -257,3 +290,39 @@ class LoadStepper:
                         f"the increment would be {new:.3e}, {limit}", step, self.lam)
                 dlam = new
         return step
+
+    def _inadmissible(self):
+        """Why the converged state is no valid state ('' if it is), from the Terms that can
+        tell (``inadmissible()``, collective: every rank asks every Term), e.g. wires that
+        passed through each other where contact has no force."""
+        reasons = [t.inadmissible() for t in self.problem.terms if hasattr(t, "inadmissible")]
+        return "; ".join(r for r in reasons if r)
+
+    def _step_warnings(self):
+        return [w for t in self.problem.terms if hasattr(t, "step_warnings")
+                for w in t.step_warnings()]
+
+    @property
+    def finished(self):
+        return self.lam >= 1.0 - 1e-12
+
+    @property
+    def lam(self):
+        """λ of the last converged state, the λ_n of the Dirichlet targets' base triads."""
+        return self._lam
+
+    @lam.setter
+    def lam(self, value):
+        self._lam = value
+        self.assembler.lam_base = value
+
+    # restart ----------------------------------------------------------------------------------
+    def checkpoint(self):
+        """The controller's state after a converged step (consecutive cuts are 0 there)."""
+        return {"lam": self.lam, "dlam": self.dlam, "steps_done": self.steps_done,
+                "total_cuts": self.total_cuts, "total_iterations": self.total_iterations,
+                "limited_iterations": self.limited_iterations}
+
+    def restore(self, state):
+        for key in self.checkpoint():
+            setattr(self, key, state[key])

@@ -49,6 +49,27 @@ def read_run(out_dir):
         return json.load(f)
 
 
+def end_treatment_scene(braid, tube_length, inner_radius, motion, **top):
+    """A braid in a tube with the paper's end treatment of the crimping and stepwise cases:
+    front wire ends held in local x and z (radial motion only), coinciding wire ends coupled,
+    contact between the wires and with the tube (axis z, starting at z = −1). ``top`` adds or
+    replaces top-level sections."""
+    scene = {
+        "braid": braid,
+        "node_sets": {"front": {"braid": "ends_start"}, "back": {"braid": "ends_end"}},
+        "boundary": [{"set": "front", "fix": ["x", "z"], "frame": "local"}],
+        "couplings": [{"type": "positional", "pairs": "coinciding_wire_ends", "penalty": 1.0e4,
+                       "tolerance": 0.2}],
+        "contact": {"beam_to_beam": {"penalty": 1000, "candidates": "opposite_families"},
+                    "beam_to_surface": {"surface": "tube", "penalty": 100}},
+        "surfaces": {"tube": {"type": "tube", "axis": {"start": [0, 0, -1], "direction": [0, 0, 1]},
+                              "length": tube_length, "inner_radius": inner_radius,
+                              "thickness": 0.1, "motion": motion}},
+    }
+    scene.update(top)
+    return scene
+
+
 @pytest.fixture
 def scene_dir(tmp_path):
     return tmp_path

@@ -20,19 +20,25 @@ node_sets:
   bottom: {braid: ends_start}
   top: {braid: ends_end}
   window: {braid: all, axial_window: [42.75, 43.75]}
+# Ends: the bottom wire ends clamped; the top ends clamped too except for the prescribed axial
+# displacement (62.5 mm: 87.5 → 150 mm). The paper shows the conditions only in a figure
+# ("one end fully clamped", "a displacement prescribed in axial direction"); its reference,
+# Jedwab & Clerc's helical springs, has rotationally constrained ends. With the top ends free
+# in x, y and rotation each wire end swings towards the axis (a single helix pulled at one
+# point of its circumference bends sideways) and the wires cut through each other.
 boundary:
   - {set: bottom, fix: all}
-  - {set: top, displace: [null, null, 62.5]}
-# Contact: the paper's ε_p = 500 with the C¹ linear-quadratic law (g0 = 0.02 mm) and Newton
-# increments limited to 0.05 mm: with the plain linear law or unlimited increments Newton does
-# not converge beyond Δλ ≈ 1e-4 (docs/contact.md).
+  - {set: top, fix: [x, y, rx, ry, rz, tx, ty, tz], displace: [null, null, 62.5]}
+# Contact: the C¹ linear-quadratic law (g0 = 0.02 mm) and the penalty ramped from 1 to the
+# paper's ε_p = 500 at λ = 1. At the converged states the wires barely touch (min gap ≈ 0.013
+# mm), but Newton's iterates pass through deep penetration: with ε_p = 500 from the start the
+# first increments need Δλ ≈ 1e-4 (docs/contact.md), with the ramp the run takes 27 steps.
 contact:
-  beam_to_beam: {penalty: 500, candidates: opposite_families, law: linear_quadratic,
-                 regularization: 0.02}
+  beam_to_beam: {penalty: {start: 1, end: 500}, candidates: opposite_families,
+                 law: linear_quadratic, regularization: 0.02}
 solver:
-  steps: 20
-  max_iterations: 60
-  max_increment: 0.05
+  steps: 50
+  max_iterations: 30
 output:
   dir: ../../out/tensile
   every: 2

@@ -58,3 +58,10 @@ class BeamElasticity:
         """Mechanical strains (Γ, K) at the integration points of the evaluated elements."""
         xt, psi, qn = self.state(view)
         return element.strains(xt, psi, qn, self.l_e, self.Gamma0, self.K0, self.rules)
+
+    def checkpoint(self):
+        """State between steps for a restart: none (the base triads Λ_n are the Problem's)."""
+        return {}
+
+    def restore(self, state):
+        """Nothing to restore."""

@@ -40,6 +40,7 @@ import numba as nb
 import numpy as np
 
 from fdpetsc.beam._hermite import evaluate, shape
+from fdpetsc.penalty_laws import LAW_LINEAR, LAW_LINEAR_QUADRATIC, penalty_law  # noqa: F401
 
 # Status codes of a pair. Only ACTIVE pairs contribute residual and tangent.
 STATUS_ACTIVE = 0  # converged, owned, ḡ ≤ 0 (the paper activates the penalty at ḡ ≤ 0)
@@ -48,12 +49,6 @@ STATUS_OUTSIDE = 2  # CPP outside this pair's half-open parameter domain (a neig
 STATUS_DEGENERATE = 3  # (near) parallel tangents or d_bb = 0: no unique projection / normal
 STATUS_NOT_CONVERGED = 4  # no start point converged within MAX_ITER
 
-# Penalty laws: law id selects Φ, params holds its parameters.
-LAW_LINEAR = 0  # Φ = ½ ε_p ⟨ḡ⟩², params = [ε_p]
-# C² linear-quadratic law, params = [ε_p, g0]: the force −Φ' = ε_p g0/2 (1 − ḡ/g0)² starts
-# at ḡ = g0 with zero slope and joins the linear law ε_p (g0/2 − ḡ) at ḡ = 0 (value and
-# slope continuous), so pairs switch on without the kink that makes Newton cycle.
-LAW_LINEAR_QUADRATIC = 1
 
 MAX_ITER = 50
 RES_TOL = 1e-6  # max_i |p_i| / (|r_i,ξ| d_bb): cosine between Δr and each tangent
@@ -192,26 +187,6 @@ def owns(xi, closed):
     if closed:
         return xi <= 1.0 + XI_NODE_TOL
     return xi < 1.0 - XI_NODE_TOL
-
-
-@nb.njit(cache=True)
-def penalty_law(law, params, g):
-    """(Φ, Φ', Φ'') of the penalty law at the gap ḡ."""
-    eps = params[0]
-    if law == LAW_LINEAR:
-        if g <= 0.0:
-            return 0.5 * eps * g * g, eps * g, eps
-        return 0.0, 0.0, 0.0
-    if law == LAW_LINEAR_QUADRATIC:
-        g0 = params[1]
-        if g >= g0:
-            return 0.0, 0.0, 0.0
-        if g >= 0.0:
-            u = 1.0 - g / g0
-            return eps * g0 * g0 / 6.0 * u**3, -0.5 * eps * g0 * u * u, eps * u
-        return (0.5 * eps * g * g - 0.5 * eps * g0 * g + eps * g0 * g0 / 6.0,
-                eps * g - 0.5 * eps * g0, eps)
-    raise ValueError("unknown penalty law id")
 
 
 @nb.njit(cache=True)

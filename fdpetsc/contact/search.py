@@ -25,9 +25,17 @@ contact) as long as
 
 Re-search when the check fails. For the history normal, a pair must be in the list before
 its centerlines can cross, which the same rule guarantees.
+
+Boxes of slanted elements overlap far more often than the elements come close (the tensile
+braid: 3,112 box candidates, 888 crossings). ``centerline_distance_bounds`` gives a lower
+bound d_lb of the true centerline distance of a pair; a pair with d_lb − R1 − R2 > 2m is as
+far apart as an unreported one and cannot reach ḡ ≤ g_act under the same rule
+u_max ≤ m − g_act/2, so only the pairs within that reach need Jacobian entries.
 """
 import numba as nb
 import numpy as np
+
+from fdpetsc.beam._hermite import shape
 
 
 @nb.njit(cache=True)
@@ -203,3 +211,127 @@ def max_displacement(xt_now, xt_start, l_e):
     n = xt_now.shape[0]
     l_e = np.ascontiguousarray(np.broadcast_to(np.asarray(l_e, np.float64), (n,)))
     return _max_disp(xt_now, xt_start, l_e)
+
+
+@nb.njit(cache=True)
+def _point_chord_distance(p, a, b):
+    """Distance of the point p (3,) from the segment ab (3,) (scalar code)."""
+    den = dot = 0.0
+    for k in range(3):
+        den += (b[k] - a[k]) ** 2
+        dot += (p[k] - a[k]) * (b[k] - a[k])
+    t = 0.0 if den <= 0.0 else min(max(dot / den, 0.0), 1.0)
+    d2 = 0.0
+    for k in range(3):
+        d2 += (p[k] - a[k] - t * (b[k] - a[k])) ** 2
+    return np.sqrt(d2)
+
+
+@nb.njit(cache=True)
+def _segment_distance(E, p, i, q, j):
+    """Smallest distance between the segments E[p, i]E[p, i + 1] and E[q, j]E[q, j + 1]
+    (Ericson, Real-Time Collision Detection §5.1.9: clamp s, solve t, re-clamp s). Scalar
+    code: it runs pieces² times per pair."""
+    a = e = b = c = f = 0.0
+    for k in range(3):
+        d1 = E[p, i + 1, k] - E[p, i, k]
+        d2 = E[q, j + 1, k] - E[q, j, k]
+        r = E[p, i, k] - E[q, j, k]
+        a += d1 * d1
+        e += d2 * d2
+        b += d1 * d2
+        c += d1 * r
+        f += d2 * r
+    if a <= 0.0 and e <= 0.0:
+        s = t = 0.0
+    elif a <= 0.0:
+        s, t = 0.0, min(max(f / e, 0.0), 1.0)
+    elif e <= 0.0:
+        s, t = min(max(-c / a, 0.0), 1.0), 0.0
+    else:
+        den = a * e - b * b
+        s = min(max((b * f - c * e) / den, 0.0), 1.0) if den > 0.0 else 0.0
+        t = (b * s + f) / e
+        if t < 0.0:
+            t, s = 0.0, min(max(-c / a, 0.0), 1.0)
+        elif t > 1.0:
+            t, s = 1.0, min(max((b - c) / a, 0.0), 1.0)
+    dist2 = 0.0
+    for k in range(3):
+        d = (E[p, i, k] + s * (E[p, i + 1, k] - E[p, i, k])
+             - E[q, j, k] - t * (E[q, j + 1, k] - E[q, j, k]))
+        dist2 += d * d
+    return np.sqrt(dist2)
+
+
+@nb.njit(cache=True)
+def _chords(xt, l_e, pieces):
+    """Chord end points (N, pieces + 1, 3) and chord deviations δ (N, pieces) of N elements
+    split into equal ξ-intervals (see ``centerline_distance_bounds``)."""
+    n = xt.shape[0]
+    ends = np.empty((n, pieces + 1, 3))
+    dev = np.empty((n, pieces))
+    step = 2.0 / pieces
+    # Hermite weights at the piece ends for l_e = 2; the tangent weights scale with l_e / 2.
+    W = np.empty((pieces + 1, 4))
+    dW = np.empty((pieces + 1, 4))
+    for k in range(pieces + 1):
+        W[k], dW[k], _ = shape(-1.0 + k * step, 2.0)
+    r = np.empty((pieces + 1, 3))  # r(ξ_k)
+    d = np.empty((pieces + 1, 3))  # (Δξ/3) r,ξ(ξ_k)
+    p1 = np.empty(3)
+    p2 = np.empty(3)
+    for e in range(n):
+        h = 0.5 * l_e[e]
+        for k in range(pieces + 1):
+            for c in range(3):
+                r[k, c] = (W[k, 0] * xt[e, c] + h * W[k, 1] * xt[e, 3 + c]
+                           + W[k, 2] * xt[e, 6 + c] + h * W[k, 3] * xt[e, 9 + c])
+                d[k, c] = step / 3.0 * (dW[k, 0] * xt[e, c] + h * dW[k, 1] * xt[e, 3 + c]
+                                        + dW[k, 2] * xt[e, 6 + c] + h * dW[k, 3] * xt[e, 9 + c])
+        ends[e] = r
+        for k in range(pieces):
+            for c in range(3):
+                p1[c] = r[k, c] + d[k, c]
+                p2[c] = r[k + 1, c] - d[k + 1, c]
+            dev[e, k] = max(_point_chord_distance(p1, r[k], r[k + 1]),
+                            _point_chord_distance(p2, r[k], r[k + 1]))
+    return ends, dev
+
+
+@nb.njit(cache=True)
+def _distance_bounds(ends, dev, pairs):
+    out = np.empty(pairs.shape[0])
+    pieces = dev.shape[1]
+    for k in range(pairs.shape[0]):
+        a, b = pairs[k, 0], pairs[k, 1]
+        best = np.inf
+        for i in range(pieces):
+            for j in range(pieces):
+                d = _segment_distance(ends, a, i, b, j) - dev[a, i] - dev[b, j]
+                best = min(best, d)
+        out[k] = max(best, 0.0)
+    return out
+
+
+def centerline_distance_bounds(xt, l_e, pairs, pieces=8):
+    """Lower bound (K,) of the smallest distance between the centerlines of each pair.
+
+    Each element is split into ``pieces`` equal ξ-intervals of length Δξ; on one of them the
+    cubic is a Bézier curve with the control points P0 = r(ξ0), P1 = P0 + (Δξ/3) r,ξ(ξ0),
+    P2 = P3 − (Δξ/3) r,ξ(ξ1), P3 = r(ξ1). The distance to the chord P0P3 is convex and the
+    piece lies in the hull of its control points, so every point of piece i is within
+    δ_i = max(dist(P1, chord), dist(P2, chord)) of its chord, and over the pieces i of e1 and
+    j of e2
+
+        min |r1(ξ) − r2(η)| ≥ min_ij ( dist(chord_i, chord_j) − δ_i − δ_j ),
+
+    clipped at 0. δ falls with the square of the piece length; 8 pieces put the bound within
+    a few µm of the distance for the paper's braids. ``xt`` (N, 12) and ``l_e`` (N,) of the
+    elements that ``pairs`` (K, 2) index.
+    """
+    xt = np.ascontiguousarray(xt, dtype=np.float64).reshape(-1, 12)
+    l_e = np.ascontiguousarray(np.broadcast_to(np.asarray(l_e, np.float64), (xt.shape[0],)))
+    pairs = np.ascontiguousarray(pairs, dtype=np.int64).reshape(-1, 2)
+    ends, dev = _chords(xt, l_e, int(pieces))
+    return _distance_bounds(ends, dev, pairs)

@@ -3,16 +3,24 @@
 Potential Π_c = Σ_pairs ½ ε_p(λ) ⟨ḡ⟩², ḡ = sign(n · n_prev) d_bb − R1 − R2 (``pairs``).
 
 Search and ownership:
-- every rank boxes the elements it owns (Hermite control polygon, inflated by the radius and
-  ``search_margin``) and the boxes are allgathered, so every rank finds the same candidate
-  pairs (e1 < e2); the rank owning e1 evaluates the pair, reading e2's centerline DOFs as
-  ghosts when e2 lies on another rank, and adds the coupling blocks to the global Mat;
+- the centerlines of the elements are allgathered and every rank boxes all of them
+  (Hermite control polygon, inflated by the radius and ``search_margin``), so every rank
+  finds the same candidate pairs (e1 < e2); the rank owning e1 evaluates the pair, reading
+  e2's centerline DOFs as ghosts when e2 lies on another rank, and adds the coupling blocks
+  to the global Mat;
 - the broad phase runs once per load step, at its start. Safety rule: after the step has
-  converged the search is repeated at the converged state without margin; a pair found then
-  that was not a candidate means the step missed a contact, so the new pairs join the
-  candidates and the step is solved again from its start (``verify_step``);
-- the Jacobian pattern is the union of every candidate pair seen so far: it only grows, and
-  the matrix is re-created (preallocated exactly) only when it grows.
+  converged the search is repeated at the converged state with the margin g_act/2; a pair
+  found then within force range (gap bound ≤ g_act) that was not a candidate means the step
+  missed a contact, so the new pairs join the candidates and the step is solved again from
+  its start (``verify_step``);
+- the Jacobian pattern holds only the candidates near contact: a lower bound of the pair's
+  gap (``search.centerline_distance_bounds``) within ``pattern_reach`` = 2 m + g_act (m the
+  search margin, g_act the gap where the law's force starts), the pairs that can come into
+  contact under the search's own displacement rule. A candidate that becomes active outside
+  the pattern in a Newton iteration joins it at once (``changed``), and the Assembler
+  re-preallocates the Jacobian in place before inserting its tangent, so no pair is dropped,
+  the Newton step is exact and there are no mallocs. At a step's start the pattern is
+  re-created from the near pairs only when it must grow, which also drops stale pairs.
 
 History normal: n_prev of a pair is the ``normal_next`` of its last converged evaluation,
 taken when the pair first becomes a candidate (at a converged state) and after every
@@ -27,6 +35,14 @@ from fdpetsc.contact import pairs as contact_pairs
 from fdpetsc.contact import search
 
 _CONVERGED = (contact_pairs.STATUS_ACTIVE, contact_pairs.STATUS_INACTIVE)
+
+
+def _keeps_history(res):
+    """Pairs whose normal becomes their history normal: the converged ones, and degenerate
+    ones with a normal (too close to parallel for point contact, but a crossing is still
+    seen against it; d_bb = 0 has none)."""
+    return np.isin(res.status, _CONVERGED) | (
+        (res.status == contact_pairs.STATUS_DEGENERATE) & np.any(res.normal != 0.0, axis=1))
 
 
 class BeamToBeamContact:
@@ -52,38 +68,54 @@ class BeamToBeamContact:
         self.pairs = np.zeros((0, 2), dtype=np.int64)  # candidates of this step (owned)
         self.pattern_pairs = np.zeros((0, 2), dtype=np.int64)
         self.changed = False
+        # g_act: the gap below which the law has force; pattern_reach: see the module docstring.
+        self.g_act = settings.regularization if settings.law == "linear_quadratic" else 0.0
+        self.pattern_reach = 2.0 * settings.search_margin + self.g_act
+        self._ghosted = np.zeros(0, dtype=np.int64)  # elements whose DOFs ghost_dofs() gave
         self.hist_key = np.zeros(0, dtype=np.int64)  # e1 * n_el + e2, sorted
         self.hist_n = np.zeros((0, 3))
         self.hist_xi = np.zeros((0, 2))
         self._last = None
         self.stats = {"candidate_pairs": 0, "active_pairs": 0, "degenerate_pairs": 0,
                       "not_converged_pairs": 0, "min_gap": None, "searches": 0, "re_solves": 0,
-                      "active_pairs_per_step": []}
+                      "pattern_pairs": 0, "pattern_growths": 0, "active_pairs_per_step": [],
+                      "degenerate_penetrating": 0, "degenerate_penetrating_steps": 0}
+        self._growths = 0  # in-step pattern growths on this rank since the last step
 
     # search --------------------------------------------------------------------------------
     def _xt(self, view, elements):
         return self.xt_ref[elements] + view.values(self.cl_dofs[elements])
 
     def _search(self, view, margin):
-        """Owned candidate pairs (e1 owned, e1 < e2) from the allgathered element boxes."""
+        """Owned candidate pairs (e1 owned, e1 < e2) from the boxes of all elements, and a
+        lower bound of each one's gap, d_lb − R1 − R2. The owners' centerlines are
+        allgathered, so every rank finds the same pairs."""
         with self.timers.section("contact_search"):
-            lo, hi = search.element_boxes(self._xt(view, self.owned), self.l_e[self.owned],
-                                          self.radius[self.owned], margin)
-            lo = np.concatenate(self.mpi.allgather(lo))
-            hi = np.concatenate(self.mpi.allgather(hi))
+            xt = np.concatenate(self.mpi.allgather(self._xt(view, self.owned)))
+            lo, hi = search.element_boxes(xt, self.l_e, self.radius, margin)
             found = search.candidate_pairs_from_boxes(lo, hi, self.wire, self.family,
                                                       self.s.exclude_neighbours)
+            found = found[np.isin(found[:, 0], self.owned)]
+            gap = (search.centerline_distance_bounds(xt, self.l_e, found)
+                   - self.radius[found[:, 0]] - self.radius[found[:, 1]])
             self.stats["searches"] += 1
-        mine = np.isin(found[:, 0], self.owned) if found.size else np.zeros(0, bool)
-        return found[mine]
+        return found, gap
 
     def _key(self, p):
         return p[:, 0] * self.n_el + p[:, 1]
 
     def _extend_pattern(self, new):
+        """Add the pairs ``new`` to the pattern; True if any was not in it."""
         fresh = new[~np.isin(self._key(new), self._key(self.pattern_pairs))]
         if fresh.size:
             self.pattern_pairs = np.unique(np.concatenate([self.pattern_pairs, fresh]), axis=0)
+            self.changed = True
+        return bool(fresh.size)
+
+    def _need_ghosts(self):
+        """Mark the pattern changed when a candidate's e2 on another rank is no ghost yet."""
+        e2 = self.pairs[:, 1]
+        if not np.isin(e2[~np.isin(e2, self.owned)], self._ghosted).all():
             self.changed = True
 
     def init_history(self, view):
@@ -92,7 +124,7 @@ class BeamToBeamContact:
         need = self.pairs[~np.isin(self._key(self.pairs), self.hist_key)]
         if need.size:
             res = self._evaluate(view, need, 0.0, use_history=False)
-            ok = np.isin(res.status, _CONVERGED)
+            ok = _keeps_history(res)
             self._store_history(need[ok], res.normal_next[ok], res.xi[ok], res.eta[ok])
 
     def _store_history(self, p, n, xi, eta):
@@ -110,36 +142,45 @@ class BeamToBeamContact:
             self.hist_xi = np.concatenate([self.hist_xi, np.stack([xi, eta], 1)[~known]])[order]
 
     def begin_step(self, view, lam):
-        self.pairs = self._search(view, self.s.search_margin)
-        self._extend_pattern(self.pairs)
+        self.pairs, gap = self._search(view, self.s.search_margin)
+        near = self.pairs[gap <= self.pattern_reach]
+        if not np.isin(self._key(near), self._key(self.pattern_pairs)).all():
+            self.pattern_pairs = near  # re-created anyway: leave out pairs no longer near
+            self.changed = True
+        self._need_ghosts()
 
     def verify_step(self, view):
-        """False when the converged state has pairs in contact range that were no candidates
-        (they join the candidates; the caller solves the step again)."""
-        now = self._search(view, 0.0)
+        """False when the converged state has pairs within force range (gap bound ≤ g_act)
+        that were no candidates (they join the candidates; the caller solves the step again).
+        Boxes inflated by g_act/2 miss no pair with ḡ ≤ g_act."""
+        now, gap = self._search(view, 0.5 * self.g_act)
+        now = now[gap <= self.g_act]
         missed = now[~np.isin(self._key(now), self._key(self.pairs))]
         n_missed = self.mpi.allreduce(int(missed.shape[0]))
         if n_missed == 0:
             return True
         self.stats["re_solves"] += 1
         self.pairs = np.unique(np.concatenate([self.pairs, missed]), axis=0)
-        self._extend_pattern(self.pairs)
+        self._extend_pattern(missed)
+        self._need_ghosts()
         return False
 
     # evaluation ------------------------------------------------------------------------------
+    def _history(self, p):
+        """(has, n_prev, (ξ, η) start) of the pairs p: whether each has a history, its
+        history normal (0 if none) and its last converged closest point (NaN if none)."""
+        keys = self._key(p)
+        if not self.hist_key.size:
+            return (np.zeros(keys.size, bool), np.zeros((keys.size, 3)),
+                    np.full((keys.size, 2), np.nan))
+        pos = np.minimum(np.searchsorted(self.hist_key, keys), self.hist_key.size - 1)
+        has = self.hist_key[pos] == keys
+        return (has, np.where(has[:, None], self.hist_n[pos], 0.0),
+                np.where(has[:, None], self.hist_xi[pos], np.nan))
+
     def _evaluate(self, view, p, lam, use_history):
         e1, e2 = p[:, 0], p[:, 1]
-        keys = self._key(p)
-        pos = np.searchsorted(self.hist_key, keys)
-        if self.hist_key.size:
-            pos_c = np.minimum(pos, self.hist_key.size - 1)
-            has = self.hist_key[pos_c] == keys
-            n_prev = np.where(has[:, None], self.hist_n[pos_c], 0.0)
-            start = np.where(has[:, None], self.hist_xi[pos_c], np.nan)
-        else:
-            has = np.zeros(keys.size, bool)
-            n_prev = np.zeros((keys.size, 3))
-            start = np.full((keys.size, 2), np.nan)
+        has, n_prev, start = self._history(p)
         eps = self.s.penalty.at(lam)
         law, params = ((contact_pairs.LAW_LINEAR, [eps]) if self.s.law == "linear" else
                        (contact_pairs.LAW_LINEAR_QUADRATIC, [eps, self.s.regularization]))
@@ -154,23 +195,66 @@ class BeamToBeamContact:
         res = self._evaluate(view, self.pairs, lam, self.s.history_normal)
         self._last = res
         act = self.pairs[res.active]
+        # Active outside the pattern: it grows now, the Assembler re-preallocates before K goes in.
+        self._growths += self._extend_pattern(act)
         dofs = np.concatenate([self.cl_dofs[act[:, 0]], self.cl_dofs[act[:, 1]]], axis=1)
         return [Blocks(dofs, res.residual, res.tangent if want_K else None)]
 
     def accept_step(self):
         res = self._last
+        penetrating, _ = self._degenerate_penetration(res)  # against the previous history
+        kept = _keeps_history(res)
+        self._store_history(self.pairs[kept], res.normal_next[kept], res.xi[kept], res.eta[kept])
         ok = np.isin(res.status, _CONVERGED)
-        self._store_history(self.pairs[ok], res.normal_next[ok], res.xi[ok], res.eta[ok])
         counts = np.array([self.pairs.shape[0], res.active.size,
                            int(np.sum(res.status == contact_pairs.STATUS_DEGENERATE)),
-                           int(np.sum(res.status == contact_pairs.STATUS_NOT_CONVERGED))])
+                           int(np.sum(res.status == contact_pairs.STATUS_NOT_CONVERGED)),
+                           self.pattern_pairs.shape[0], self._growths, int(penetrating.sum())])
         counts = self.mpi.allreduce(counts)
+        self._growths = 0
+        self.stats["pattern_pairs"] = int(counts[4])
+        self.stats["pattern_growths"] += int(counts[5])
         gaps = res.gap[ok]
         g = self.mpi.allreduce(float(gaps.min()) if gaps.size else np.inf, op=_min_op())
         self.stats.update(candidate_pairs=int(counts[0]), active_pairs=int(counts[1]),
                           degenerate_pairs=int(counts[2]), not_converged_pairs=int(counts[3]),
                           min_gap=None if not np.isfinite(g) else g)
         self.stats["active_pairs_per_step"].append(int(counts[1]))
+        self.stats["degenerate_penetrating"] = int(counts[6])
+        self.stats["degenerate_penetrating_steps"] = (
+            self.stats.get("degenerate_penetrating_steps", 0) + int(counts[6] > 0))
+
+    # degenerate pairs ----------------------------------------------------------------------------
+    def _degenerate_penetration(self, res):
+        """Masks (penetrating, crossed) of the degenerate pairs of an evaluation of
+        ``self.pairs``, which carry no force: crossed, their normal n on the other side of
+        their history normal (n · n_prev < 0, the centerlines passed through each other);
+        penetrating, crossed or closer than R1 + R2 (ḡ < 0, also d_bb = 0)."""
+        degenerate = res.status == contact_pairs.STATUS_DEGENERATE
+        has, n_prev, _ = self._history(self.pairs)
+        crossed = degenerate & has & (np.einsum("ij,ij->i", res.normal, n_prev) < 0.0)
+        return degenerate & ((res.gap < 0.0) | crossed), crossed
+
+    def inadmissible(self):
+        """Why the last evaluated state (a converged one) is no valid state, '' if it is:
+        degenerate pairs whose centerlines crossed (collective). Nothing can push them back
+        (no force while degenerate, and the history normal then holds them on the wrong
+        side), so the load-step controller rejects the state like an unconverged one."""
+        _, crossed = self._degenerate_penetration(self._last)
+        n = self.mpi.allreduce(int(crossed.sum()))
+        if not n:
+            return ""
+        return (f"{n} degenerate contact pairs crossed: tangents closer to parallel than "
+                f"min_angle = {self.s.min_angle:g}°, no contact force")
+
+    def step_warnings(self):
+        """Warnings on the converged step for the log (rank 0 prints them)."""
+        n = self.stats.get("degenerate_penetrating", 0)
+        if not n:
+            return []
+        return [f"{n} degenerate contact pairs penetrate (closer than R1 + R2 with tangents "
+                f"closer to parallel than min_angle = {self.s.min_angle:g}°: skipped, no "
+                "contact force)"]
 
     # pattern, ghosts, output -------------------------------------------------------------------
     def pattern(self):
@@ -178,7 +262,11 @@ class BeamToBeamContact:
         return [np.concatenate([self.cl_dofs[p[:, 0]], self.cl_dofs[p[:, 1]]], axis=1)]
 
     def ghost_dofs(self):
-        return self.cl_dofs[self.pattern_pairs[:, 1]].ravel()
+        """Centerline DOFs of the candidates' e2 (read by ``evaluate``); remembered, so that
+        ``begin_step`` knows when a new candidate needs more."""
+        e2 = np.unique(self.pairs[:, 1])
+        self._ghosted = e2[~np.isin(e2, self.owned)]
+        return self.cl_dofs[self._ghosted].ravel()
 
     def report(self):
         return {"contact": dict(self.stats)}
@@ -188,6 +276,7 @@ class BeamToBeamContact:
         s = self.stats
         return {"contact_active_pairs": s["active_pairs"],
                 "contact_degenerate_pairs": s["degenerate_pairs"],
+                "contact_degenerate_penetrating": s.get("degenerate_penetrating", 0),
                 "contact_min_gap": np.nan if s["min_gap"] is None else s["min_gap"]}
 
     def nodal_fields(self, problem):
@@ -211,6 +300,24 @@ class BeamToBeamContact:
             for k in range(3):
                 gap[nodes[:, k]] = np.fmin(gap[nodes[:, k]], table[:, 4])
         return {"contact_force": f, "contact_gap": gap, "contact_pairs": table}
+
+    def checkpoint(self):
+        """State between steps for a restart: this rank's pairs (e1 owned) and histories."""
+        return {"pairs": self.pairs, "pattern_pairs": self.pattern_pairs, "hist_key": self.hist_key,
+                "hist_n": self.hist_n, "hist_xi": self.hist_xi, "stats": self.stats}
+
+    def restore(self, state):
+        """``checkpoint()`` rows of every rank of the stopped run: keep those whose e1 is owned
+        here (any number of ranks), histories sorted by key."""
+        def owned(p):
+            return p[np.isin(p[:, 0], self.owned)]
+
+        self.pairs, self.pattern_pairs = owned(state["pairs"]), owned(state["pattern_pairs"])
+        key = state["hist_key"]
+        mine = np.nonzero(np.isin(key // self.n_el, self.owned))[0]
+        mine = mine[np.argsort(key[mine])]
+        self.hist_key, self.hist_n, self.hist_xi = key[mine], state["hist_n"][mine], state["hist_xi"][mine]
+        self.stats = dict(state["stats"])
 
 
 def _min_op():

@@ -4,12 +4,16 @@ Each raises :class:`SceneError` naming the path on the first problem it sees.
 """
 import difflib
 import math
+import os
 import re
+import reprlib
 
 __all__ = ["SceneError", "join", "index", "mapping", "keys", "number", "integer", "boolean",
-           "string", "choice", "vector", "name", "NAME_RE"]
+           "string", "choice", "vector", "name", "writable_dir", "NAME_RE", "INT_MAX"]
 
 NAME_RE = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_\-]*$")
+# Largest integer of any key: counts become PETSc indices and options (PetscInt is 32-bit).
+INT_MAX = 2**31 - 1
 
 
 class SceneError(Exception):
@@ -49,7 +53,13 @@ def _kind(v):
 
 
 def _show(v):
-    r = repr(v)
+    try:
+        r = repr(v)
+    except (RecursionError, ValueError):  # deeply nested, or an int of > 4300 digits
+        try:
+            r = reprlib.repr(v)  # the outer levels only
+        except ValueError:
+            r = f"<{type(v).__name__} too large to print>"
     return r if len(r) <= 60 else r[:57] + "..."
 
 
@@ -86,7 +96,10 @@ def number(v, path, gt=None, ge=None, lt=None, le=None):
         except ValueError:
             raise SceneError(path, f"must be a number (got string {_show(v)})") from None
     else:
-        x = float(v)
+        try:
+            x = float(v)
+        except OverflowError:  # an int beyond the float range
+            x = math.inf
     if not math.isfinite(x):
         raise SceneError(path, f"must be a finite number (got {_show(v)})")
     if gt is not None and not x > gt:
@@ -100,12 +113,14 @@ def number(v, path, gt=None, ge=None, lt=None, le=None):
     return x
 
 
-def integer(v, path, ge=None):
+def integer(v, path, ge=None, le=INT_MAX):
     """An int (bools, floats and strings are rejected, 2.0 included: counts are integers)."""
     if isinstance(v, bool) or not isinstance(v, int):
         raise SceneError(path, f"must be an integer (got {_kind(v)} {_show(v)})")
     if ge is not None and v < ge:
-        raise SceneError(path, f"must be >= {ge} (got {v})")
+        raise SceneError(path, f"must be >= {ge} (got {_show(v)})")
+    if v > le:
+        raise SceneError(path, f"must be <= {le} (got {_show(v)})")
     return int(v)
 
 
@@ -147,3 +162,29 @@ def vector(v, path, n=3, nullable=False, nonzero=False):
     if nonzero and all(x == 0.0 for x in out):
         raise SceneError(path, "must not be the zero vector")
     return out
+
+
+def writable_dir(v, path):
+    """An absolute directory path that is a writable directory or can be created: its nearest
+    existing ancestor is a writable directory and the names to create are not too long.
+    Nothing is created (a bad input must leave no trace)."""
+    try:
+        os.fsencode(v)
+    except UnicodeEncodeError:
+        raise SceneError(path, f"is not a valid file name (got {_show(v)})") from None
+    if "\0" in v:
+        raise SceneError(path, f"must not contain a NUL character (got {_show(v)})")
+    existing, new = v, []
+    while not os.path.lexists(existing):  # lexists: a dangling symlink is not creatable
+        existing, tail = os.path.split(existing)
+        new.append(tail)
+    if not os.path.isdir(existing):
+        raise SceneError(path, f"'{existing}' exists and is not a directory")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise SceneError(path, f"cannot create or write the output directory: '{existing}' "
+                               "is not writable")
+    limit = os.pathconf(existing, "PC_NAME_MAX")
+    for part in new:
+        if len(os.fsencode(part)) > limit:
+            raise SceneError(path, f"the name {_show(part)} is longer than {limit} bytes")
+    return v

@@ -52,6 +52,8 @@ DEFAULTS = {
     "contact.beam_to_beam.min_angle": 2.0,
     "contact.beam_to_beam.regularization_factor": 0.1,  # g0 = factor × largest contact radius
     "contact.beam_to_surface.gauss_points": 6,
+    "contact.beam_to_surface.law": "linear",
+    "contact.beam_to_surface.regularization_factor": 0.1,  # g0 = factor × largest contact radius
     "surfaces.*.motion": "= {type: none}",
     "surfaces.*.motion(stepwise).k_t": 20.0,
     "surfaces.*.motion(stepwise).lambda_shift": 0.01,
@@ -85,6 +87,14 @@ DEFAULTS = {
 
 def _d(key):
     return DEFAULTS[key]
+
+
+# Gauss–Legendre points per element of the beam-to-surface integral: n points integrate
+# degree 2n − 1 exactly; beyond 64 they only cost time (and numpy's n × n eigenproblem).
+MAX_GAUSS_POINTS = 64
+# Over/under period of the interweaving, in crossings: a wire has about 2 n_w × turns
+# crossings, far fewer than this; the clearance check's amplitude hint costs O(every) memory.
+MAX_INTERWEAVE_EVERY = 10**6
 
 
 DOF_NAMES = ("x", "y", "z", "rx", "ry", "rz", "tx", "ty", "tz")
@@ -352,6 +362,8 @@ class BeamToSurface:
     surface: str
     penalty: Penalty
     gauss_points: int
+    law: str  # penalty law, fdpetsc.penalty_laws.LAWS
+    regularization: float  # g0 of the linear_quadratic law, mm
 
 
 @_frozen
@@ -525,8 +537,11 @@ def _parse_section(v, p):
     return Section(contact_radius=cr, **vals)
 
 
-def _dist(a, b):
-    return math.sqrt(sum((x - y) ** 2 for x, y in zip(a, b)))
+def _unit(v):
+    """v / |v| for a nonzero vector, scaled first so that |v|² cannot under- or overflow."""
+    big = max(abs(x) for x in v)
+    n = math.sqrt(sum((x / big) ** 2 for x in v))
+    return tuple(x / big / n for x in v)
 
 
 def _parse_curve(v, p):
@@ -552,8 +567,7 @@ def _parse_curve(v, p):
             raise SceneError(join(p, "angle"), f"must be nonzero with |angle| <= 360 degrees "
                                                f"(got {ang!r})")
         r = [si - ci for si, ci in zip(s, c)]
-        nn = math.sqrt(sum(x * x for x in n))
-        d = sum(ri * ni for ri, ni in zip(r, n)) / nn
+        d = sum(ri * ni for ri, ni in zip(r, _unit(n)))
         perp = math.sqrt(max(sum(x * x for x in r) - d * d, 0.0))
         if perp <= 1e-12 * max(1.0, math.sqrt(sum(x * x for x in r))):
             raise SceneError(join(p, "start"), "lies on the arc's axis (center + t normal): "
@@ -616,7 +630,8 @@ def _parse_braid(v, p):
     amp = number(iw.get("amplitude", rw), join(ip, "amplitude"), ge=0)
     if amp >= r:
         raise SceneError(join(ip, "amplitude"), f"must be < braid radius {r!r} (got {amp!r})")
-    every = integer(_opt(iw, "every", "braid.interweave.every"), join(ip, "every"), ge=1)
+    every = integer(_opt(iw, "every", "braid.interweave.every"), join(ip, "every"), ge=1,
+                    le=MAX_INTERWEAVE_EVERY)
     ov = number(_opt(iw, "allowed_overlap", "braid.interweave.allowed_overlap"),
                 join(ip, "allowed_overlap"), ge=0)
     if ov >= 2 * rw:
@@ -709,8 +724,7 @@ def _parse_axis(v, p):
     keys(v, p, ("start", "direction"), required=("start", "direction"))
     s = vector(v["start"], join(p, "start"))
     d = vector(v["direction"], join(p, "direction"), nonzero=True)
-    n = math.sqrt(sum(x * x for x in d))
-    return Axis(start=s, direction=tuple(x / n for x in d))
+    return Axis(start=s, direction=_unit(d))
 
 
 _BRAID_AXIS = Axis(start=(0.0, 0.0, 0.0), direction=(0.0, 0.0, 1.0))
@@ -819,6 +833,15 @@ def _contact_radius_max(beams, braid):
     return max(rs)
 
 
+def _parse_law(c, q, D, beams, braid):
+    """``law`` and ``regularization`` (g0 of linear_quadratic) of a contact section."""
+    return {"law": choice(_opt(c, "law", D + "law"), join(q, "law"), ("linear", "linear_quadratic")),
+            "regularization": (number(c["regularization"], join(q, "regularization"), gt=0)
+                               if "regularization" in c else
+                               _d(D + "regularization_factor")
+                               * _contact_radius_max(beams, braid))}
+
+
 def _parse_contact(v, p, beams, braid, surfaces):
     mapping(v, p)
     keys(v, p, ("beam_to_beam", "beam_to_surface"))
@@ -840,10 +863,7 @@ def _parse_contact(v, p, beams, braid, surfaces):
             margin = _d(D + "search_margin_factor") * _contact_radius_max(beams, braid)
         bb = BeamToBeam(
             penalty=_parse_penalty(c["penalty"], join(q, "penalty")),
-            law=choice(_opt(c, "law", D + "law"), join(q, "law"), ("linear", "linear_quadratic")),
-            regularization=(number(c["regularization"], join(q, "regularization"), gt=0)
-                            if "regularization" in c else
-                            _d(D + "regularization_factor") * _contact_radius_max(beams, braid)),
+            **_parse_law(c, q, D, beams, braid),
             history_normal=boolean(_opt(c, "history_normal", D + "history_normal"),
                                    join(q, "history_normal")),
             candidates=cand,
@@ -857,14 +877,16 @@ def _parse_contact(v, p, beams, braid, surfaces):
     if "beam_to_surface" in v:
         q = join(p, "beam_to_surface")
         c = mapping(v["beam_to_surface"], q)
-        keys(c, q, ("surface", "penalty", "gauss_points"), required=("surface", "penalty"))
+        keys(c, q, ("surface", "penalty", "gauss_points", "law", "regularization"),
+             required=("surface", "penalty"))
         sn = string(c["surface"], join(q, "surface"))
         if sn not in surfaces:
             raise SceneError(join(q, "surface"), _undefined("surface", sn, list(surfaces)))
         bs = BeamToSurface(
             surface=sn, penalty=_parse_penalty(c["penalty"], join(q, "penalty")),
+            **_parse_law(c, q, "contact.beam_to_surface.", beams, braid),
             gauss_points=integer(_opt(c, "gauss_points", "contact.beam_to_surface.gauss_points"),
-                                 join(q, "gauss_points"), ge=1))
+                                 join(q, "gauss_points"), ge=1, le=MAX_GAUSS_POINTS))
     return Contact(beam_to_beam=bb, beam_to_surface=bs)
 
 
@@ -1149,6 +1171,10 @@ def read_yaml(text, file=None):
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         problem = getattr(e, "problem", None) or str(e)
         raise SceneError("", f"invalid YAML{where}: {problem}", file) from None
+    except RecursionError:
+        raise SceneError("", "invalid YAML: nested too deeply", file) from None
+    except ValueError as e:  # a scalar its tag cannot hold: !!int abc, 2001-13-45, 10**5000
+        raise SceneError("", f"invalid YAML: {e}", file) from None
 
 
 def load_scene(path_or_dict, base_dir=None):

@@ -21,6 +21,7 @@ import numba as nb
 import numpy as np
 
 from fdpetsc.beam import _hermite
+from fdpetsc.penalty_laws import penalty_law
 from fdpetsc.surface.motions import radius
 
 _NEWTON_MAX = 50
@@ -69,11 +70,15 @@ def point_gap(code, params, x, a, e, R, lam, grad, hess):
 
 
 @nb.njit(cache=True)
-def tube_contact(code, params, xt, l_e, R, lam, a, e, length, eps, xg, wg):
-    """Residual ∂Π_C/∂q (ne,12), tangent (ne,12,12) of Π_C = ½ ε_C ∫⟨g⟩² ds per element.
+def tube_contact(code, params, xt, l_e, R, lam, a, e, length, law, law_params, xg, wg):
+    """Residual ∂Π_C/∂q (ne,12), tangent (ne,12,12) of Π_C = ∫ Φ(g) ds per element, Φ the
+    penalty law (``fdpetsc.penalty_laws``; the paper's linear law is Φ = ½ ε_C ⟨g⟩²):
 
-    Also per Gauss point the gap g, the axial coordinate X and the projection ζ (NaN when the
-    point is outside [0, length] or on the axis: no contact), and per element the energy.
+        res = Σ_gp w Φ'(g) Hᵀ ∇g,     K = Σ_gp w Hᵀ (Φ''(g) ∇g ∇gᵀ + Φ'(g) ∇²g) H.
+
+    Also per Gauss point the gap g, the axial coordinate X, the projection ζ (NaN when the
+    point is outside [0, length] or on the axis: no contact) and the force density −Φ'(g),
+    and per element the energy.
     """
     ne = xt.shape[0]
     ng = xg.shape[0]
@@ -82,6 +87,7 @@ def tube_contact(code, params, xt, l_e, R, lam, a, e, length, eps, xg, wg):
     gap = np.full((ne, ng), np.nan)
     axial = np.full((ne, ng), np.nan)
     proj = np.full((ne, ng), np.nan)
+    density = np.zeros((ne, ng))
     energy = np.zeros(ne)
     grad = np.empty(3)
     hess = np.empty((3, 3))
@@ -101,15 +107,17 @@ def tube_contact(code, params, xt, l_e, R, lam, a, e, length, eps, xg, wg):
             gap[k, q] = g
             axial[k, q] = X
             proj[k, q] = zeta
-            if g >= 0.0:
+            phi, dphi, ddphi = penalty_law(law, law_params, g)
+            if dphi == 0.0 and ddphi == 0.0:
                 continue
-            w = wg[q] * 0.5 * l_e[k] * eps
-            energy[k] += 0.5 * w * g * g
+            density[k, q] = -dphi
+            w = wg[q] * 0.5 * l_e[k]
+            energy[k] += w * phi
             for i in range(4):
                 for ci in range(3):
-                    res[k, 3 * i + ci] += w * g * n[i] * grad[ci]
+                    res[k, 3 * i + ci] += w * dphi * n[i] * grad[ci]
                     for j in range(4):
                         for cj in range(3):
                             tan[k, 3 * i + ci, 3 * j + cj] += w * n[i] * n[j] * (
-                                grad[ci] * grad[cj] + g * hess[ci, cj])
-    return res, tan, gap, axial, proj, energy
+                                ddphi * grad[ci] * grad[cj] + dphi * hess[ci, cj])
+    return res, tan, gap, axial, proj, density, energy

@@ -11,7 +11,7 @@ import numpy as np
 
 from fdpetsc.assembly import Blocks
 from fdpetsc.beam._hermite import CENTERLINE_DOFS
-from fdpetsc.surface.tube import TubeContact
+from fdpetsc.surface.tube import TubeContact, nodal_forces
 
 
 def motion_spec(motion):
@@ -19,12 +19,14 @@ def motion_spec(motion):
     return {k: v for k, v in dataclasses.asdict(motion).items() if v is not None}
 
 
-def tube_from_scene(name, surface, gauss_points):
-    """TubeContact of ``surfaces.<name>``; ValueError names the offending key."""
+def tube_from_scene(name, surface, settings):
+    """TubeContact of ``surfaces.<name>`` with the scene's ``contact.beam_to_surface``
+    settings (Gauss points, penalty law); ValueError names the offending key."""
     try:
         return TubeContact(surface.axis.start, surface.axis.direction, surface.length,
                            surface.inner_radius, motion_spec(surface.motion), 1.0,
-                           surface.thickness, gauss_points)
+                           surface.thickness, settings.gauss_points, settings.law,
+                           settings.regularization)
     except ValueError as exc:
         raise ValueError(f"surfaces.{name}.motion: {exc}") from exc
 
@@ -44,8 +46,10 @@ class BeamToSurfaceContact:
         self.xt_ref = kin.reference_centerline(self.elements)
         self.l_e = kin.l_e[self.elements]
         self.R = model.wire_radius[lay.elem_wire[self.elements]]
+        self.end_nodes = lay.elements[self.elements][:, :2]  # x_a, x_b of each element
         self._res = np.zeros((self.elements.size, 12))
         self._info = None
+        self._evaluated = None  # (xt, λ) of the last evaluation
         self.stats = {}
 
     def pattern(self):
@@ -58,27 +62,42 @@ class BeamToSurfaceContact:
         xt = self.xt_ref + view.values(self.dofs)
         res, K, self._info = self.tube.evaluate(xt, self.l_e, self.R, lam, self.penalty.at(lam))
         self._res = res
+        self._evaluated = (xt, lam)
         return [Blocks(self.dofs, res, K if want_K else None)]
 
     def applied_force_norm2(self, lam):
         return float(np.sum(self._res[:, [0, 1, 2, 6, 7, 8]] ** 2))
 
-    def nodal_fields(self, problem):
-        """Tube contact forces on the end nodes, the total radial force and the pressure."""
-        asm = problem.assembler
-        f = problem.nodal_forces(self.evaluate(asm.view(asm.U), problem.lam, False))
+    def accept_step(self):
+        """The step's figures (``stats``) from the last evaluation, which SNES made at the
+        converged state: nodal forces −res summed at the owned end nodes (a wire's elements
+        are all on its rank), their in-plane magnitudes summed over the ranks, the pressure
+        on the whole tube and the smallest gap; collective."""
+        xt, lam = self._evaluated
+        nodes, local = np.unique(self.end_nodes, return_inverse=True)
+        local = local.reshape(-1, 2)
+        f = nodal_forces(self._res, local, nodes.size)
+        x = np.zeros((nodes.size, 3))
+        x[local[:, 0]], x[local[:, 1]] = xt[:, 0:3], xt[:, 6:9]
+        summary = self.tube.radial_force_summary(f, x, lam)
+        total = self.mpi.allreduce(summary["total_radial_force"])
         gap = self._info["min_gap"]
         g = self.mpi.allreduce(float(np.nanmin(gap)) if np.isfinite(gap).any() else np.inf,
                                op=_min())
+        self.stats = {"surface_total_radial_force": total,
+                      "surface_pressure": total / summary["area"],
+                      "surface_inner_radius_mean": summary["mean_radius"],
+                      "surface_min_gap": g if np.isfinite(g) else np.nan}
+
+    def nodal_fields(self, problem):
+        """Tube contact forces on the end nodes and their signed radial component."""
+        asm = problem.assembler
+        f = problem.nodal_forces(self.evaluate(asm.view(asm.U), problem.lam, False))
         if problem.rank != 0:
             return {}
         kin = problem.model.kinematics
         summary = self.tube.radial_force_summary(f, kin.node_positions(problem.U_full),
                                                  problem.lam)
-        self.stats = {"surface_total_radial_force": summary["total_radial_force"],
-                      "surface_pressure": summary["pressure"],
-                      "surface_inner_radius_mean": summary["mean_radius"],
-                      "surface_min_gap": g if np.isfinite(g) else np.nan}
         return {"contact_force": f, "surface_radial_force": summary["radial"]}
 
     def step_attrs(self):
@@ -86,6 +105,14 @@ class BeamToSurfaceContact:
 
     def report(self):
         return {"surface": dict(self.stats)}
+
+    def checkpoint(self):
+        """State between steps for a restart: the last step's figures (the tube's radius is a
+        function of λ, nothing else carries over)."""
+        return {"stats": self.stats}
+
+    def restore(self, state):
+        self.stats = dict(state["stats"])
 
 
 def _min():

@@ -7,6 +7,7 @@ and conventions: ``docs/surface.md``; kernels: :mod:`fdpetsc.surface._kernels`.
 """
 import numpy as np
 
+from fdpetsc.penalty_laws import law_parameters
 from fdpetsc.surface import _kernels
 from fdpetsc.surface.motions import Motion, make_motion
 
@@ -18,11 +19,12 @@ class TubeContact:
     is measured from ``axis_start``. inner_radius — r0 = r_i(X, 0). motion — a
     :class:`Motion`, a scene ``motion:`` mapping or ``None`` (fixed tube). penalty — ε_C
     (force per unit beam length per unit penetration). thickness — kept for output/geometry;
-    the contact sees only the inner surface. gauss_points — per element.
+    the contact sees only the inner surface. gauss_points — per element. law, regularization
+    — the penalty law (``fdpetsc.penalty_laws.LAWS``) and its g0 for ``linear_quadratic``.
     """
 
     def __init__(self, axis_start, axis_direction, length, inner_radius, motion=None,
-                 penalty=1.0, thickness=0.0, gauss_points=6):
+                 penalty=1.0, thickness=0.0, gauss_points=6, law="linear", regularization=0.0):
         self.axis_start = np.asarray(axis_start, dtype=float).reshape(3)
         direction = np.asarray(axis_direction, dtype=float).reshape(3)
         norm = np.linalg.norm(direction)
@@ -37,6 +39,7 @@ class TubeContact:
             motion, self.inner_radius, self.length)
         self.penalty = float(penalty)
         self.thickness = float(thickness)
+        self.law, self.regularization = law, float(regularization)
         self.xi, self.wi = np.polynomial.legendre.leggauss(int(gauss_points))
 
     @classmethod
@@ -71,7 +74,8 @@ class TubeContact:
         Returns ``res`` (ne,12) = ∂Π_C/∂q (add to the internal-force residual; the contact
         force on the beam is −res), ``K`` (ne,12,12) = ∂res/∂q (symmetric) and ``info``:
         ``gap`` (ne,ng) g at the Gauss points (NaN where there is no surface: outside
-        [0, length] or on the axis), ``force_density`` (ne,ng) = −ε_C ⟨g⟩ ≥ 0 (normal force
+        [0, length] or on the axis), ``force_density`` (ne,ng) = −Φ'(g) ≥ 0 (−ε_C ⟨g⟩ for the
+        linear law; normal force
         per unit reference length), ``X`` (ne,ng) axial coordinates, ``zeta`` (ne,ng) the
         projections' axial coordinates, ``min_gap`` (ne,) (NaN if no Gauss point sees the
         surface), ``energy`` (ne,) element shares of Π_C, ``weights`` (ne,ng) the Gauss
@@ -82,11 +86,10 @@ class TubeContact:
         l_e = np.broadcast_to(np.asarray(l_e, dtype=float), (ne,)).copy()
         R = np.broadcast_to(np.asarray(R, dtype=float), (ne,)).copy()
         eps = self.penalty if penalty is None else float(penalty)
-        res, tan, gap, axial, zeta, energy = _kernels.tube_contact(
+        law, law_params = law_parameters(self.law, eps, self.regularization)
+        res, tan, gap, axial, zeta, density, energy = _kernels.tube_contact(
             self.motion.code, self.motion.params, xt, l_e, R, float(lam),
-            self.axis_start, self.axis_direction, self.length, eps, self.xi, self.wi)
-        with np.errstate(invalid="ignore"):
-            density = np.where(gap < 0.0, -eps * gap, 0.0)
+            self.axis_start, self.axis_direction, self.length, law, law_params, self.xi, self.wi)
         seen = ~np.all(np.isnan(gap), axis=1)
         min_gap = np.full(ne, np.nan)
         min_gap[seen] = np.nanmin(gap[seen], axis=1)

@@ -6,28 +6,20 @@ import h5py
 import numpy as np
 import pytest
 
-from tests.conftest import read_monitors, read_run, run_inprocess, write_scene
+from tests.conftest import end_treatment_scene, read_monitors, read_run, run_inprocess, write_scene
 
 
 def scene(final_radius):
-    return {
-        "braid": {"wires_per_family": 6, "radius": 2.0, "length": 6.0, "pitch_angle": 60,
-                  "wire_radius": 0.05, "interweave": {"amplitude": 0.1, "every": 1},
-                  "elements_per_wire": 24, "material": {"E": 200000, "G": 80000}},
-        "node_sets": {"front": {"braid": "ends_start"}, "back": {"braid": "ends_end"},
-                      "middle": {"braid": "all", "axial_window": [2.5, 3.5]}},
-        "boundary": [{"set": "front", "fix": ["x", "z"], "frame": "local"}],
-        "couplings": [{"type": "positional", "pairs": "coinciding_wire_ends", "penalty": 1.0e4,
-                       "tolerance": 0.2}],
-        "contact": {"beam_to_beam": {"penalty": 1000, "candidates": "opposite_families"},
-                    "beam_to_surface": {"surface": "tube", "penalty": 100}},
-        "surfaces": {"tube": {"type": "tube", "axis": {"start": [0, 0, -1], "direction": [0, 0, 1]},
-                              "length": 8, "inner_radius": 2.3, "thickness": 0.1,
-                              "motion": {"type": "uniform", "final_inner_radius": final_radius}}},
-        "solver": {"steps": 8},
-        "output": {"dir": "out", "vtu": False,
-                   "monitors": [{"name": "front", "set": "front", "quantity": "displacement"}]},
-    }
+    braid = {"wires_per_family": 6, "radius": 2.0, "length": 6.0, "pitch_angle": 60,
+             "wire_radius": 0.05, "interweave": {"amplitude": 0.1, "every": 1},
+             "elements_per_wire": 24, "material": {"E": 200000, "G": 80000}}
+    sc = end_treatment_scene(
+        braid, 8, 2.3, {"type": "uniform", "final_inner_radius": final_radius},
+        solver={"steps": 8},
+        output={"dir": "out", "vtu": False,
+                "monitors": [{"name": "front", "set": "front", "quantity": "displacement"}]})
+    sc["node_sets"]["middle"] = {"braid": "all", "axial_window": [2.5, 3.5]}
+    return sc
 
 
 def test_crimped_braid_with_the_paper_end_treatment(tmp_path):

@@ -183,3 +183,49 @@ def test_curved_surface_projection_is_the_true_normal():
         sign = 1.0 if tube.radius(np.array([X]), lam)[0] > 1.2 else -1.0
         assert g == pytest.approx(sign * dist[i], abs=1e-8)
     assert np.max(np.abs(info["zeta"] - info["X"])) > 1e-2
+
+
+@pytest.mark.parametrize("g", [-0.01, 0.0, 0.004, 0.0099, 0.02])
+def test_linear_quadratic_law_force_density_and_line_load(g):
+    """The C¹ law ``linear_quadratic`` with g0 = 0.01: force density ε g0/2 (1 − g/g0)² for
+    0 ≤ g < g0, ε (g0/2 − g) in penetration, none beyond g0 (closed forms)."""
+    r0, R, g0 = 3.0, 0.2, 0.01
+    tube = TubeContact([0, 0, 0], [0, 0, 1], 10.0, r0, None, EPS_C, law="linear_quadratic",
+                       regularization=g0)
+    xt, l_e, radial = straight_beam(r0 - R - g, 1.0, 9.0, 4)
+    res, K, info = tube.evaluate(xt, l_e, R, 0.0)
+    np.testing.assert_allclose(info["gap"], g, atol=1e-13)
+    q = (EPS_C * g0 / 2 * (1 - g / g0) ** 2 if 0 <= g < g0 else
+         EPS_C * (g0 / 2 - g) if g < 0 else 0.0)
+    # rtol: near g0 the force is ∝ (1 − g/g0)², which amplifies the round-off of g
+    np.testing.assert_allclose(info["force_density"], q, rtol=1e-9, atol=1e-15)
+    np.testing.assert_allclose(res[:, 0:3] @ radial, q * l_e / 2, rtol=1e-9, atol=1e-15)
+
+
+def test_linear_quadratic_law_matches_finite_differences_across_its_branches():
+    """Elements whose Gauss points lie in penetration, in the quadratic zone and beyond g0:
+    the residual is the gradient of the energy and K the derivative of the residual."""
+    rng = np.random.default_rng(7)
+    g0 = 0.01
+    tube = TubeContact([0, 0, 0], [0, 0, 1], 10.0, 2.0, None, EPS_C, law="linear_quadratic",
+                       regularization=g0)
+    xt, l_e, R = random_elements(tube, 0.0, (1.0, 9.0), rng, n=6, length=0.4)
+    # pull some element ends inwards by up to 3 % of the radius: gaps from −0.04 to +0.05
+    xt[:, [0, 1, 6, 7]] *= 1.0 - rng.uniform(0.0, 0.03, size=(xt.shape[0], 1))
+    res, K, info = tube.evaluate(xt, l_e, R, 0.0)
+    g = info["gap"]
+    assert (g < 0).any() and ((g > 0) & (g < g0)).any() and (g > g0).any()
+    h = 1e-6
+    for k in range(xt.shape[0]):
+        fd_r, fd_K = np.empty(12), np.empty((12, 12))
+        for j in range(12):
+            xp, xm = xt[k:k + 1].copy(), xt[k:k + 1].copy()
+            xp[0, j] += h
+            xm[0, j] -= h
+            rp, _, ip = tube.evaluate(xp, l_e[k:k + 1], R, 0.0)
+            rm, _, im = tube.evaluate(xm, l_e[k:k + 1], R, 0.0)
+            fd_r[j] = (ip["energy"][0] - im["energy"][0]) / (2 * h)
+            fd_K[:, j] = (rp[0] - rm[0]) / (2 * h)
+        scale = max(np.linalg.norm(res[k]), 1e-12)
+        assert np.linalg.norm(fd_r - res[k]) <= 1e-6 * scale + 1e-12
+        assert np.linalg.norm(fd_K - K[k]) <= 1e-5 * max(np.linalg.norm(K[k]), 1e-9) + 1e-9

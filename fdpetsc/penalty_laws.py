@@ -1,0 +1,43 @@
+"""Penalty laws of frictionless contact, shared by beam-to-beam and beam-to-surface contact.
+
+A law maps the gap g to the penalty potential Φ(g) and its derivatives; the contact force is
+−Φ'(g) ≥ 0. ``law`` is an integer id (numba kernels branch on it), ``params`` a float array
+whose first entry is the penalty parameter ε.
+"""
+import numba as nb
+import numpy as np
+
+# Penalty laws: law id selects Φ, params holds its parameters.
+LAW_LINEAR = 0  # Φ = ½ ε_p ⟨ḡ⟩², params = [ε_p]
+# C² linear-quadratic law, params = [ε_p, g0]: the force −Φ' = ε_p g0/2 (1 − ḡ/g0)² starts
+# at ḡ = g0 with zero slope and joins the linear law ε_p (g0/2 − ḡ) at ḡ = 0 (value and
+# slope continuous), so pairs switch on without the kink that makes Newton cycle.
+LAW_LINEAR_QUADRATIC = 1
+
+LAWS = {"linear": LAW_LINEAR, "linear_quadratic": LAW_LINEAR_QUADRATIC}
+
+
+def law_parameters(name, eps, g0):
+    """(law id, params array) for a scene's ``law`` name, penalty ε and regularization g0."""
+    law = LAWS[name]
+    return law, np.array([eps] if law == LAW_LINEAR else [eps, g0], dtype=np.float64)
+
+
+@nb.njit(cache=True)
+def penalty_law(law, params, g):
+    """(Φ, Φ', Φ'') of the penalty law at the gap ḡ."""
+    eps = params[0]
+    if law == LAW_LINEAR:
+        if g <= 0.0:
+            return 0.5 * eps * g * g, eps * g, eps
+        return 0.0, 0.0, 0.0
+    if law == LAW_LINEAR_QUADRATIC:
+        g0 = params[1]
+        if g >= g0:
+            return 0.0, 0.0, 0.0
+        if g >= 0.0:
+            u = 1.0 - g / g0
+            return eps * g0 * g0 / 6.0 * u**3, -0.5 * eps * g0 * u * u, eps * u
+        return (0.5 * eps * g * g - 0.5 * eps * g0 * g + eps * g0 * g0 / 6.0,
+                eps * g - 0.5 * eps * g0, eps)
+    raise ValueError("unknown penalty law id")

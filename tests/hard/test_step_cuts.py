@@ -1,0 +1,62 @@
+"""Step cuts provoked and recovered, and a hopeless case failing cleanly.
+
+The crossing beams of tests/hard/test_huge_increment_crossing.py (b pressed 40 R onto a,
+ε_p = 1e5): in one increment with at most 4 Newton iterations the controller must cut and
+still reach the state the uncut solve reaches (frictionless, elastic: the equilibrium does not
+depend on the path). With b starting 0.6 mm above a and at most 2 iterations per increment,
+the increment in which contact starts can never converge above ``min_step``: exit 1, and every
+converged step (results.h5, monitors.csv, the VTU files) stays readable.
+"""
+import os
+
+import meshio
+import numpy as np
+import pytest
+
+from tests.conftest import read_monitors, run_cli, run_inprocess, write_scene
+from tests.contact.test_contact_term import R, crossing_beams
+from tests.hard._outcome import assert_clean_stop, assert_converged_or_clean_stop, read_steps
+from tests.hard.test_huge_increment_crossing import assert_not_crossed, scene
+
+
+def test_cut_steps_recover_the_uncut_solution(tmp_path):
+    (tmp_path / "cut").mkdir()
+    (tmp_path / "full").mkdir()
+    cut = scene(40 * R, 1.0e5)
+    cut["solver"].update(max_iterations=4)
+    code = run_inprocess("run", write_scene(tmp_path / "cut", cut))
+    run = assert_converged_or_clean_stop(code, tmp_path / "cut" / "out")
+    assert code == 0 and run["cut_steps"] >= 1
+    assert_not_crossed(tmp_path / "cut" / "out")
+    rows = read_monitors(tmp_path / "cut" / "out")
+    # Rejected attempts count in run.json, not in the accepted steps' column.
+    assert run["newton_iterations"] > sum(r["newton_iterations"] for r in rows)
+    assert max(r["newton_iterations"] for r in rows) <= 4
+    assert run_inprocess("run", write_scene(tmp_path / "full", scene(40 * R, 1.0e5))) == 0
+    full = read_monitors(tmp_path / "full" / "out")[-1]
+    for k in ("fa.z", "fb.z", "ra.z", "rb.z"):
+        assert rows[-1][k] == pytest.approx(full[k], rel=1e-6), k
+
+
+def hopeless_scene(out):
+    s = crossing_beams(2 * R + 0.6, n_a=6, n_b=6, hold="ends", displace_b=-2.0, eps=1.0e5,
+                       steps=8, out=out)
+    s["solver"].update(max_iterations=2, min_step=0.1, grow_factor=1.0)
+    s["output"]["vtu"] = True
+    return s
+
+
+def test_hopeless_case_fails_cleanly_on_two_ranks(tmp_path):
+    out = tmp_path / "o2"
+    r = run_cli(["run", write_scene(tmp_path, hopeless_scene(str(out)))], ranks=2)
+    run = assert_clean_stop(r.returncode, out, r.stderr)
+    assert "error: load step from λ = 0.25 did not converge" in r.stderr
+    assert run["ranks"] == 2 and run["last_converged_step"] == 2  # the contact-free steps
+    steps = read_steps(out)
+    for s in steps:  # every kept step also as VTU, with the same points
+        vtu = meshio.read(out / f"fields_{s['attrs']['step']:06d}.vtu")
+        assert np.array_equal(vtu.points, s["positions"])
+        assert np.isfinite(vtu.point_data["displacement"]).all()
+    with open(out / "fields.pvd") as f:
+        assert f.read().count("<DataSet") == len(steps)
+    assert not os.path.exists(out / f"fields_{len(steps):06d}.vtu")
