@@ -98,6 +98,8 @@ def _relaunch(args, argv):
     from fdpetsc._env import configure_environment
 
     env = configure_environment(dict(os.environ))
+    # Each rank owns a core: threaded BLAS in every rank would oversubscribe them.
+    env.setdefault("OPENBLAS_NUM_THREADS", "1")
     rest = []
     skip = False
     for a in argv:

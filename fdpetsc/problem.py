@@ -136,12 +136,7 @@ class Problem:
     def _refresh_pattern(self, U):
         """Re-create the Jacobian (and ghosts) when a Term's block pattern grew, then let
         Terms initialize state that reads the new ghosts; True if the Jacobian is new."""
-        grown = [t for t in self.terms if getattr(t, "changed", False)]
-        for t in grown:
-            t.changed = False
-        rebuilt = bool(self.comm.tompi4py().allreduce(len(grown)))
-        if rebuilt:
-            self.assembler.rebuild_pattern()
+        rebuilt = self.assembler.refresh_pattern()
         view = None
         for t in self.terms:
             if hasattr(t, "init_history"):

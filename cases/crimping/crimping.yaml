@@ -4,14 +4,18 @@
 # and thickness 0.1 mm whose inner radius shrinks from 9 mm behind a compression front that
 # travels along the axis.
 # - Tube: the paper prints "inner diameter 9 mm", which cannot enclose a braid of radius
-#   8.355 mm; it is the inner radius (DESIGN.md). The braid sits in the middle of the tube.
+#   8.355 mm; it is the inner radius (DESIGN.md). The braid starts 10 mm inside the tube: held
+#   axially at its front, it lengthens towards the back as it is compressed (to ≈ 137 mm at a
+#   diameter of 12.8 mm by Jedwab & Clerc) and must stay inside the tube. (The run in
+#   docs/validation.md had the braid in the middle of the tube; its back end left the tube at
+#   λ ≈ 0.83, where that run stalled.)
 # - Compressed state (our choice; the paper does not print it): inner radius 6.0 mm, i.e. an
 #   inner diameter of 12 mm, 72 % of the braid's outer diameter 16.7 mm.
 # - Front: the paper's sigmoid cannot reach its target at λ = 1 (docs/surface.md); its intent is
 #   implemented as `crimp_front` with width 11.25 mm (= 1/k_t read as a length), travelling
-#   from 2 widths before the braid's front (tube X = 43.75 mm) to 4 widths past the tube's end,
+#   from 2 widths before the braid's front (tube X = 10 mm) to 4 widths past the tube's end,
 #   so the braid is compressed over the whole load range; steps of Δλ ≤ 0.01 move the tube
-#   wall by at most ≈ 0.1 mm per step.
+#   wall by at most ≈ 0.15 mm per step.
 # - Ends: as in the paper, the front wire ends move radially only (local tangential x and axial z
 #   held) and the coinciding wire ends of the two families are coupled (only the front ends
 #   coincide: with 3.1 turns the back ends of the two families are 72° apart). Unlike the paper
@@ -50,12 +54,12 @@ contact:
 surfaces:
   tube:
     type: tube
-    axis: {start: [0, 0, -43.75], direction: [0, 0, 1]}
+    axis: {start: [0, 0, -10], direction: [0, 0, 1]}
     length: 175
     inner_radius: 9.0
     thickness: 0.1
     motion: {type: crimp_front, final_inner_radius: 6.0, front_width: 11.25,
-             front_start: 21.25, front_end: 176.25}
+             front_start: -12.5, front_end: 220}
 solver:
   steps: 100
   max_step: 0.01
