@@ -56,16 +56,16 @@ def measure():
             "us_per_element": best / NE * 1e6, "cpu_us_per_element": cpu / NE * 1e6}
 
 
+def report(r):
+    return [f"rules: {r['rules']}",
+            f"{NE} elements, f and K: {r['seconds'] * 1e3:.1f} ms (best of {REPEAT}; CPU "
+            f"{r['cpu'] * 1e3:.1f} ms)",
+            f"time per element: {r['us_per_element']:.2f} us",
+            f"elements per second: {NE / r['seconds']:,.0f}"]
+
+
 def main():
-    r = measure()
-    if "--json" in sys.argv:
-        common.emit(r)
-        return
-    print(f"rules: {r['rules']}")
-    print(f"{NE} elements, f and K: {r['seconds'] * 1e3:.1f} ms (best of {REPEAT}; CPU "
-          f"{r['cpu'] * 1e3:.1f} ms)")
-    print(f"time per element: {r['us_per_element']:.2f} us")
-    print(f"elements per second: {NE / r['seconds']:,.0f}")
+    common.output(measure(), "--json" in sys.argv, report)
 
 
 if __name__ == "__main__":

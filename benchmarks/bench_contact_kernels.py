@@ -73,19 +73,19 @@ def measure():
             "u_max": float(u)}
 
 
+def report(r):
+    return [f"elements: {r['elements']}",
+            f"broad phase: {r['candidates']} candidate pairs in {r['search_s'] * 1e3:.1f} ms, "
+            f"their distance bounds in {r['bounds_s'] * 1e3:.1f} ms",
+            f"narrow phase: {r['candidates']} pairs in {r['evaluation_s'] * 1e3:.1f} ms "
+            f"({r['us_per_pair']:.2f} µs/pair), statuses {r['statuses']}, "
+            f"mean Newton iterations {r['mean_newton_iterations']:.2f}",
+            f"crossings claimed: {r['crossings_claimed']}",
+            f"max_displacement: {r['max_displacement_s'] * 1e3:.2f} ms (u_max = {r['u_max']:.3g})"]
+
+
 def main():
-    r = measure()
-    if "--json" in sys.argv:
-        common.emit(r)
-        return
-    print(f"elements: {r['elements']}")
-    print(f"broad phase: {r['candidates']} candidate pairs in {r['search_s'] * 1e3:.1f} ms, "
-          f"their distance bounds in {r['bounds_s'] * 1e3:.1f} ms")
-    print(f"narrow phase: {r['candidates']} pairs in {r['evaluation_s'] * 1e3:.1f} ms "
-          f"({r['us_per_pair']:.2f} µs/pair), statuses {r['statuses']}, "
-          f"mean Newton iterations {r['mean_newton_iterations']:.2f}")
-    print(f"crossings claimed: {r['crossings_claimed']}")
-    print(f"max_displacement: {r['max_displacement_s'] * 1e3:.2f} ms (u_max = {r['u_max']:.3g})")
+    common.output(measure(), "--json" in sys.argv, report)
 
 
 if __name__ == "__main__":

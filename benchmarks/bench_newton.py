@@ -28,7 +28,7 @@ import time
 import numpy as np
 
 import common
-from common import PETSc, say, timed
+from common import PETSc, timed
 
 REPEAT = {"tensile": 7, "ped": 3, "2x32": 2}
 ORDERINGS = {0: "AMD", 2: "AMF", 3: "SCOTCH", 4: "PORD", 5: "METIS", 6: "QAMD"}
@@ -232,11 +232,7 @@ def main(argv=None):
     for name in args.names:
         r = measure(name, args.contact, args.full_pattern, _option_sets(args.options), args.repeat,
                     args.candidates, args.elements, not args.no_linear)
-        if args.json:
-            common.emit(r)
-        else:
-            for line in report(r):
-                say(line)
+        common.output(r, args.json, report)
 
 
 if __name__ == "__main__":

@@ -18,7 +18,7 @@ import numpy as np
 
 import common
 from bench_newton import _option_sets
-from common import PETSc, say
+from common import PETSc
 
 
 def measure(name, displace=0.1, steps=2, full_pattern=False, petsc_options=None):
@@ -93,11 +93,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
     opts = _option_sets(args.options)
     r = measure(args.name, args.displace, args.steps, args.full_pattern, opts[0] if opts else None)
-    if args.json:
-        common.emit(r)
-    else:
-        for line in report(r):
-            say(line)
+    common.output(r, args.json, report)
 
 
 if __name__ == "__main__":

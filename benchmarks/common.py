@@ -123,6 +123,15 @@ def emit(result):
         print(JSON_TAG + json.dumps(result), flush=True)
 
 
+def output(result, as_json, report):
+    """Print ``result`` for run_all.py (``as_json``) or as the lines of ``report(result)``."""
+    if as_json:
+        emit(result)
+    else:
+        for line in report(result):
+            say(line)
+
+
 def parse(stdout):
     """The results ``emit`` printed into ``stdout``."""
     return [json.loads(line[len(JSON_TAG):]) for line in stdout.splitlines()

@@ -36,24 +36,11 @@ MUTANTS = {"bathe_bolourchi": 200, "braid_stretch": 60, "tensile": 60, "tube": 1
 
 def tube_scene():
     """A coarse braid crimped by a tube, wire ends coupled (tests/surface/test_end_treatment)."""
-    return {
-        "braid": {"wires_per_family": 6, "radius": 2.0, "length": 6.0, "pitch_angle": 60,
-                  "wire_radius": 0.05, "interweave": {"amplitude": 0.1, "every": 1},
-                  "elements_per_wire": 24, "material": {"E": 200000, "G": 80000}},
-        "node_sets": {"front": {"braid": "ends_start"}, "back": {"braid": "ends_end"},
-                      "middle": {"braid": "all", "axial_window": [2.5, 3.5]}},
-        "boundary": [{"set": "front", "fix": ["x", "z"], "frame": "local"}],
-        "couplings": [{"type": "positional", "pairs": "coinciding_wire_ends", "penalty": 1.0e4,
-                       "tolerance": 0.2}],
-        "contact": {"beam_to_beam": {"penalty": 1000, "candidates": "opposite_families"},
-                    "beam_to_surface": {"surface": "tube", "penalty": 100}},
-        "surfaces": {"tube": {"type": "tube", "axis": {"start": [0, 0, -1], "direction": [0, 0, 1]},
-                              "length": 8, "inner_radius": 2.3, "thickness": 0.1,
-                              "motion": {"type": "uniform", "final_inner_radius": 1.97}}},
-        "solver": {"steps": 8},
-        "output": {"vtu": False,
-                   "monitors": [{"name": "front", "set": "front", "quantity": "displacement"}]},
-    }
+    from tests.surface.test_end_treatment import scene
+
+    sc = scene(1.97)
+    sc["output"] = {"vtu": False, "monitors": sc["output"]["monitors"]}
+    return sc
 
 
 def _base_scenes():
