@@ -12,7 +12,7 @@ import pytest
 
 from tests.beam.test_mechanics import cantilever
 from tests.beam.test_prescribed_rotation import rotated_tip_scene
-from tests.conftest import read_monitors, read_run, run_inprocess, write_scene
+from tests.conftest import read_monitors, read_run, run_cli, run_inprocess, write_scene
 from tests.hard._outcome import assert_converged_or_clean_stop, read_steps
 from tests.references.elastica import cantilever_end_moment
 
@@ -31,6 +31,21 @@ def test_prescribed_rotation_beyond_pi_per_increment(tmp_path, theta, steps):
         tip = np.array([1.0 + row["tip.x"], row["tip.y"]])
         assert np.linalg.norm(tip - arc_tip(k)) < 2e-3, (row["load_factor"], tip, arc_tip(k))
         assert row["tip_moment.z"] == pytest.approx(k, rel=1e-3)
+
+
+def test_prescribed_rotation_beyond_pi_two_ranks(tmp_path):
+    """The same 1.5π increment under mpirun -n 2 (the beam on rank 0, rank 1 idle)."""
+    theta = 1.5 * math.pi
+    path = write_scene(tmp_path, rotated_tip_scene(theta, 1))
+    r = run_cli(["run", path], ranks=2)
+    info = assert_converged_or_clean_stop(r.returncode, tmp_path / "out", r.stderr)
+    assert r.returncode == 0 and info["ranks"] == 2
+    rows = read_monitors(tmp_path / "out")
+    assert rows[-1]["load_factor"] == 1.0
+    for row in rows[1:]:
+        k = row["load_factor"] * theta
+        tip = np.array([1.0 + row["tip.x"], row["tip.y"]])
+        assert np.linalg.norm(tip - arc_tip(k)) < 2e-3, (row["load_factor"], tip, arc_tip(k))
 
 
 @pytest.mark.parametrize("turns", [1.0, 1.5])

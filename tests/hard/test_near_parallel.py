@@ -10,7 +10,7 @@ import math
 
 import pytest
 
-from tests.conftest import read_run, run_inprocess, write_scene
+from tests.conftest import read_run, run_cli, run_inprocess, write_scene
 from tests.contact.test_contact_term import R, crossing_beams
 from tests.hard._outcome import assert_converged_or_clean_stop, read_steps
 from tests.hard.test_huge_increment_crossing import crossing_separation
@@ -77,3 +77,19 @@ def test_above_min_angle_deep_press_converges_or_stops_cleanly(tmp_path):
     assert (dz > 0).all() and (dist - 2 * R >= -0.1 * R).all()
     assert all(g is not None and math.isfinite(g) and g >= -0.1 * R for g in gaps)
     assert read_run(tmp_path / "out")["mallocs"] == 0
+
+
+@pytest.mark.parametrize("angle_deg,drop", [(1.0, 4.0), (5.0, 0.5)], ids=["1deg-through", "5deg-light"])
+def test_near_parallel_two_ranks(tmp_path, angle_deg, drop):
+    """One wire per rank, the near-parallel pairs spanning both: the 2-rank run takes the same
+    steps and stops (or converges) at the same λ as the serial one."""
+    path = write_scene(tmp_path, scene(angle_deg, drop * R))
+    one = run_inprocess("run", path)
+    r = run_cli(["run", path, "--out", str(tmp_path / "o2")], ranks=2)
+    info2 = assert_converged_or_clean_stop(r.returncode, tmp_path / "o2", r.stderr)
+    info1 = read_run(tmp_path / "out")
+    assert r.returncode == one and info2["ranks"] == 2
+    assert info2["load_factor"] == pytest.approx(info1["load_factor"], abs=1e-12)
+    assert info2["steps"] == info1["steps"]
+    dz, _, _ = crossing_separation(tmp_path / "o2")
+    assert (dz > 0).all()
