@@ -144,10 +144,22 @@ class Problem:
                 t.init_history(view)
         return rebuilt
 
+    def _each(self, method, *args):
+        """Results of the Terms that have the optional ``method``, in Term order."""
+        return [getattr(t, method)(*args) for t in self.terms if hasattr(t, method)]
+
     def verify_step(self, U):
         """Whether the converged state is valid for every Term (collective)."""
-        view = self.assembler.view(U)
-        return all([t.verify_step(view) for t in self.terms if hasattr(t, "verify_step")])
+        return all(self._each("verify_step", self.assembler.view(U)))
+
+    def inadmissible(self):
+        """Why the converged state is no valid state ('' if it is), from the Terms that can
+        tell (collective: every rank asks every Term), e.g. wires that passed through each
+        other where contact has no force."""
+        return "; ".join(r for r in self._each("inadmissible") if r)
+
+    def step_warnings(self):
+        return [w for ws in self._each("step_warnings") for w in ws]
 
     def begin_retry(self, U):
         """Prepare to solve the step again from its start state U; True if the Jacobian is new."""
@@ -273,18 +285,10 @@ class Problem:
         return out
 
     def step_attrs(self):
-        out = {}
-        for t in self.terms:
-            if hasattr(t, "step_attrs"):
-                out.update(t.step_attrs())
-        return out
+        return {k: v for d in self._each("step_attrs") for k, v in d.items()}
 
     def reports(self):
-        out = {}
-        for t in self.terms:
-            if hasattr(t, "report"):
-                out.update(t.report())
-        return out
+        return {k: v for d in self._each("report") for k, v in d.items()}
 
     # restart ----------------------------------------------------------------------------------
     def checkpoint(self):

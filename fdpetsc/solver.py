@@ -248,7 +248,7 @@ class LoadStepper:
                 if self.problem.begin_retry(U):
                     self._use_new_jacobian()
             converged = reason > 0 and finite
-            inadmissible = self._inadmissible() if converged else ""
+            inadmissible = self.problem.inadmissible() if converged else ""
             if converged and not inadmissible:
                 dlam_prev = target - self.lam
                 self.problem.accept_step(U)
@@ -261,7 +261,7 @@ class LoadStepper:
                 note = "".join(f"  {k} {v:.4g}" for k, v in self.problem.step_attrs().items())
                 self.log(f"step {step:4d}  λ = {target:.6f}  Δλ = {dlam_prev:.3e}  "
                          f"iterations {its:2d}  |R| = {rec.residual:.3e}  {wall:.2f} s{note}")
-                for warning in self._step_warnings():
+                for warning in self.problem.step_warnings():
                     self.log(f"step {step:4d}  warning: {warning}")
                 consecutive_cuts = 0
                 if its <= s.easy_iterations:
@@ -290,17 +290,6 @@ class LoadStepper:
                         f"the increment would be {new:.3e}, {limit}", step, self.lam)
                 dlam = new
         return step
-
-    def _inadmissible(self):
-        """Why the converged state is no valid state ('' if it is), from the Terms that can
-        tell (``inadmissible()``, collective: every rank asks every Term), e.g. wires that
-        passed through each other where contact has no force."""
-        reasons = [t.inadmissible() for t in self.problem.terms if hasattr(t, "inadmissible")]
-        return "; ".join(r for r in reasons if r)
-
-    def _step_warnings(self):
-        return [w for t in self.problem.terms if hasattr(t, "step_warnings")
-                for w in t.step_warnings()]
 
     @property
     def finished(self):

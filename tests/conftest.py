@@ -44,6 +44,16 @@ def read_monitors(out_dir):
     return [{k: float(v) for k, v in r.items()} for r in rows]
 
 
+def assert_same_monitors(out_a, out_b, keys=None, rel=1e-8, abs=1e-12):
+    """Two runs (e.g. on 1 and 2 ranks) wrote the same monitors.csv rows to round-off:
+    every column but wall_s, or only ``keys``."""
+    a, b = read_monitors(out_a), read_monitors(out_b)
+    assert len(a) == len(b)
+    for ra, rb in zip(a, b):
+        for k in keys or [k for k in ra if k != "wall_s"]:
+            assert rb[k] == pytest.approx(ra[k], rel=rel, abs=abs), k
+
+
 def read_run(out_dir):
     with open(os.path.join(str(out_dir), "run.json")) as f:
         return json.load(f)

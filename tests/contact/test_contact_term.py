@@ -6,7 +6,7 @@ import h5py
 import numpy as np
 import pytest
 
-from tests.conftest import read_monitors, read_run, run_cli, run_inprocess, write_scene
+from tests.conftest import assert_same_monitors, read_monitors, read_run, run_cli, run_inprocess, write_scene
 
 R = 0.05
 EPS = 100.0
@@ -114,12 +114,7 @@ def test_pressed_beams_one_vs_two_ranks(tmp_path):
     assert run_inprocess("run", path) == 0
     r2 = run_cli(["run", path, "--out", str(tmp_path / "o2")], ranks=2)
     assert r2.returncode == 0, r2.stderr
-    a, b = read_monitors(tmp_path / "o1"), read_monitors(tmp_path / "o2")
-    assert len(a) == len(b)
-    for ra, rb in zip(a, b):
-        for k in ra:
-            if k != "wall_s":
-                assert rb[k] == pytest.approx(ra[k], rel=1e-8, abs=1e-12), k
+    assert_same_monitors(tmp_path / "o1", tmp_path / "o2")
     assert read_run(tmp_path / "o2")["ranks"] == 2
 
 

@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from tests.conftest import read_monitors, read_run, run_cli, run_inprocess, write_scene
+from tests.conftest import assert_same_monitors, read_monitors, read_run, run_cli, run_inprocess, write_scene
 
 R = 0.05
 EPS_C = 1000.0
@@ -115,9 +115,6 @@ def test_ring_and_held_bar_one_vs_two_ranks(tmp_path):
     assert run_inprocess("run", path) == 0
     r = run_cli(["run", path, "--out", str(tmp_path / "o2")], ranks=2)
     assert r.returncode == 0, r.stderr
-    a, b = read_monitors(tmp_path / "o1"), read_monitors(tmp_path / "o2")
-    assert len(a) == len(b)
-    for ra, rb in zip(a, b):
-        for k in ("q.x", "q.y", "q.z", "fbar.x", "fbar.y", "fbar.z"):
-            assert rb[k] == pytest.approx(ra[k], rel=1e-8, abs=1e-12), k
-    assert -a[-1]["fbar.x"] == pytest.approx(EPS_RING * 0.05 * 2.0, rel=1e-9)  # held bar: ε δ L
+    assert_same_monitors(tmp_path / "o1", tmp_path / "o2",
+                         keys=("q.x", "q.y", "q.z", "fbar.x", "fbar.y", "fbar.z"))
+    assert -read_monitors(tmp_path / "o1")[-1]["fbar.x"] == pytest.approx(EPS_RING * 0.05 * 2.0, rel=1e-9)  # held bar: ε δ L
