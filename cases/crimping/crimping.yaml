@@ -6,9 +6,9 @@
 # - Tube: the paper prints "inner diameter 9 mm", which cannot enclose a braid of radius
 #   8.355 mm; it is the inner radius (DESIGN.md). The braid starts 10 mm inside the tube: held
 #   axially at its front, it lengthens towards the back as it is compressed (to ≈ 137 mm at a
-#   diameter of 12.8 mm by Jedwab & Clerc) and must stay inside the tube. (The run in
-#   docs/validation.md had the braid in the middle of the tube; its back end left the tube at
-#   λ ≈ 0.83, where that run stalled.)
+#   diameter of 12.8 mm by Jedwab & Clerc; 147.7 mm at λ = 1) and must stay inside the tube.
+#   (A run with the braid in the middle of the tube stalled at λ ≈ 0.83 when its back end
+#   left the tube.)
 # - Compressed state (our choice; the paper does not print it): inner radius 6.0 mm, i.e. an
 #   inner diameter of 12 mm, 72 % of the braid's outer diameter 16.7 mm.
 # - Front: the paper's sigmoid cannot reach its target at λ = 1 (docs/surface.md); its intent is
