@@ -84,10 +84,29 @@ class BeamToSurfaceContact:
         gap = self._info["min_gap"]
         g = self.mpi.allreduce(float(np.nanmin(gap)) if np.isfinite(gap).any() else np.inf,
                                op=_min())
+        at_end = self.mpi.allreduce(int(np.count_nonzero(self.at_open_end(self._info))))
         self.stats = {"surface_total_radial_force": total,
                       "surface_pressure": total / summary["area"],
                       "surface_inner_radius_mean": summary["mean_radius"],
-                      "surface_min_gap": g if np.isfinite(g) else np.nan}
+                      "surface_min_gap": g if np.isfinite(g) else np.nan,
+                      "surface_elements_at_open_end": at_end}
+
+    def at_open_end(self, info):
+        """Elements pressed against the tube that reach past one of its ends: a Gauss point
+        with contact force and another outside X ∈ [0, l_MC], where the surface stops. The
+        force there vanishes abruptly as the wire slides out, so Newton cycles between the
+        states in and out of contact and the load steps are cut to nothing."""
+        outside = (info["X"] < 0.0) | (info["X"] > self.tube.length)
+        return np.any(info["force_density"] > 0.0, axis=1) & np.any(outside, axis=1)
+
+    def step_warnings(self):
+        n = self.stats.get("surface_elements_at_open_end", 0)
+        if not n:
+            return []
+        return [f"{n} wire elements in contact with the tube reach past its end (X outside "
+                f"[0, {self.tube.length:g}] mm), where the contact force stops abruptly: "
+                "Newton will stall when they slide out; lengthen the tube (surfaces.<name>."
+                "length) or move the braid inside it"]
 
     def nodal_fields(self, problem):
         """Tube contact forces on the end nodes and their signed radial component."""

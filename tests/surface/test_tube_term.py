@@ -43,6 +43,31 @@ def test_straight_beam_in_a_shrinking_tube(tmp_path):
                                                                rel=1e-6)
 
 
+
+def test_contact_at_the_open_end_of_the_tube_is_reported(tmp_path, capsys):
+    """The held beam of the test above in a tube 5.5 long: the element [5, 6.33] of the beam
+    z ∈ [1, 9] straddles the tube's end X = 5.5 and is pressed once δ > 0 (λ > 0.75), so
+    exactly that step reports one element at the open end and warns."""
+    L = 8.0
+    scene = {
+        "beams": [{"name": "bar", "curve": {"type": "line", "start": [1, 0, 1], "end": [1, 0, 1 + L]},
+                   "elements": 6, "section": {"radius": R}, "material": {"E": 1.0e4, "nu": 0.3}}],
+        "node_sets": {"all": {"beam": "bar", "at": "all"}},
+        "boundary": [{"set": "all", "fix": "all"}],
+        "contact": {"beam_to_surface": {"surface": "tube", "penalty": EPS_C}},
+        "surfaces": {"tube": tube(1.2, 1.0, length=5.5)},
+        "solver": {"steps": 4, "max_step": 0.25},
+        "output": {"dir": "out", "vtu": False},
+    }
+    assert run_inprocess("run", write_scene(tmp_path, scene)) == 0
+    log = capsys.readouterr().out
+    warnings = [line for line in log.splitlines() if "warning:" in line]
+    assert len(warnings) == 1 and warnings[0].startswith("step    4")
+    assert "1 wire elements in contact with the tube reach past its end" in warnings[0]
+    assert "[0, 5.5] mm" in warnings[0]
+    assert read_run(tmp_path / "out")["surface"]["surface_elements_at_open_end"] == 1
+
+
 E_RING, EPS_RING, R1_RING = 1.0e4, 100.0, 0.95
 
 
