@@ -388,6 +388,11 @@ class Assembler:
         self._cache = (lam, view, out)
         return out
 
+    def evaluate(self, X, lam):
+        """Let every Term evaluate at X (nothing is recomputed if X was the last state
+        evaluated), so that what the Terms keep of their last evaluation is X's."""
+        self._blocks(X, lam)
+
     def invalidate(self):
         """Forget the cached blocks (Term state such as contact history changed)."""
         self._cache = None

@@ -41,3 +41,17 @@ def penalty_law(law, params, g):
         return (0.5 * eps * g * g - 0.5 * eps * g0 * g + eps * g0 * g0 / 6.0,
                 eps * g - 0.5 * eps * g0, eps)
     raise ValueError("unknown penalty law id")
+
+
+def activation_gap(name, g0):
+    """The gap below which the law has force: g0 for ``linear_quadratic``, 0 for ``linear``."""
+    return g0 if LAWS[name] == LAW_LINEAR_QUADRATIC else 0.0
+
+
+def largest_gap_change(gap, dgap, g_act, limit):
+    """max |Δg| over the contact points an increment brings into or moves within the force
+    range: those whose gap before or after the (linearized) change Δg is below g_act + limit.
+    Points that stay farther away may move freely (0.0 if there are none)."""
+    gap, dgap = np.asarray(gap), np.asarray(dgap)
+    near = np.minimum(gap, gap + dgap) <= g_act + limit  # NaN gaps (no surface) are never near
+    return float(np.abs(dgap[near]).max()) if near.any() else 0.0

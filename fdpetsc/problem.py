@@ -158,6 +158,15 @@ class Problem:
         other where contact has no force."""
         return "; ".join(r for r in self._each("inadmissible") if r)
 
+    def largest_gap_change(self, X, dX, lam, limit):
+        """Largest change of a contact gap that the increment dX at X brings into or moves
+        within the force range, linearized, over every contact Term (collective)."""
+        from mpi4py import MPI
+
+        self.assembler.evaluate(X, lam)
+        changes = self._each("largest_gap_change", self.assembler.view(dX), limit)
+        return self.comm.tompi4py().allreduce(max(changes, default=0.0), op=MPI.MAX)
+
     def step_warnings(self):
         return [w for ws in self._each("step_warnings") for w in ws]
 

@@ -106,7 +106,7 @@ class LoadStepper:
         snes.setTolerances(rtol=settings.rtol, atol=settings.atol, stol=settings.stol,
                            max_it=settings.max_iterations)
         snes.setConvergenceTest(self._converged)
-        if settings.max_increment is not None:
+        if settings.max_increment is not None or settings.max_gap_change is not None:
             kin = problem.model.kinematics
             lo, hi = self.assembler.lo, self.assembler.hi
             pos = kin.pos_dofs.ravel()
@@ -170,27 +170,38 @@ class LoadStepper:
         m = float(np.abs(y[dofs]).max()) if dofs.size else 0.0
         return self.problem.comm.tompi4py().allreduce(m, op=_mpi_max())
 
-    def _limit_increment(self, X, Y):
-        """Scale the Newton increment Y so no centerline point moves more than
-        ``max_increment`` in one iteration (contact: a step that carries wires far past each
-        other before their contact is seen cannot be taken back by Newton)."""
-        m = self._largest_move(Y, self._position_dofs)
-        if m > self.s.max_increment:
-            Y.scale(self.s.max_increment / m)
+    def _scale_to_limits(self, X, Y, allowance):
+        """Scale the increment Y at X so that no centerline point moves more than
+        ``max_increment`` + ``allowance`` and no contact gap within reach of the force range
+        changes by more than ``max_gap_change`` (linearized); counts a limited iteration."""
+        scale = 1.0
+        if self.s.max_increment is not None:
+            m = self._largest_move(Y, self._position_dofs)
+            limit = self.s.max_increment + allowance
+            if m > limit:
+                scale = limit / m
+        if self.s.max_gap_change is not None:
+            m = scale * self.problem.largest_gap_change(X, Y, self._lam_target,
+                                                        self.s.max_gap_change)
+            if m > self.s.max_gap_change:
+                scale *= self.s.max_gap_change / m
+        if scale < 1.0:
+            Y.scale(scale)
             self.limited_iterations += 1
+
+    def _limit_increment(self, X, Y):
+        """Line-search pre-check: a step that carries wires far past each other (or into the
+        tube) before their contact is seen cannot be taken back by Newton."""
+        self._scale_to_limits(X, Y, 0.0)
         return True
 
-    def _limit_predictor(self, dU):
+    def _limit_predictor(self, U_n, dU):
         """The predictor is a Newton step too: a tube closing in on a braid that its tangent
-        does not yet hold sends it millimetres away. Its free part may move a point by
-        ``max_increment`` more than the largest prescribed displacement increment (which the
-        Dirichlet rows then restore exactly)."""
+        does not yet hold sends it millimetres away. A point may move as far as the largest
+        prescribed displacement increment if that exceeds ``max_increment`` (the Dirichlet
+        rows then restore the prescribed values exactly)."""
         prescribed = self._largest_move(dU, self._prescribed_position_dofs)
-        limit = max(self.s.max_increment, prescribed)
-        m = self._largest_move(dU, self._position_dofs)
-        if m > limit:
-            dU.scale(limit / m)
-            self.limited_iterations += 1
+        self._scale_to_limits(U_n, dU, max(0.0, prescribed - (self.s.max_increment or 0.0)))
 
     def _jacobian(self, snes, X, J, P):
         self.assembler.jacobian(X, P, self._lam_target)
@@ -203,8 +214,8 @@ class LoadStepper:
     def _solve_increment(self, U, U_n, target):
         """Tangent predictor from U_n, then SNES; returns (reason, iterations, |R| history)."""
         self.assembler.tangent_predictor(U_n, target, self.snes.getKSP(), self._dU)
-        if self.s.max_increment is not None:
-            self._limit_predictor(self._dU)
+        if self.s.max_increment is not None or self.s.max_gap_change is not None:
+            self._limit_predictor(U_n, self._dU)
         U.axpy(1.0, self._dU)
         self.assembler.impose_dirichlet(U, target)
         self.snes.setConvergenceHistory(length=self.s.max_iterations + 1, reset=True)

@@ -45,6 +45,16 @@ def unit_tangents(xt, l_e, xi):
 
 
 @nb.njit(cache=True)
+def points(xt, l_e, xi):
+    """(m, 3) centerline points r(ξ) of m elements ``xt`` (m, 12) at ``xi`` (m,). Linear in
+    ``xt``: for DOF increments it gives the points' displacement increments."""
+    out = np.empty((xt.shape[0], 3))
+    for i in range(xt.shape[0]):
+        out[i], _, _ = evaluate(xt[i], l_e[i], xi[i])
+    return out
+
+
+@nb.njit(cache=True)
 def evaluate(xt, l_e, xi):
     """Centerline point r(ξ) and dr/dξ, d²r/dξ² for the element DOFs ``xt`` (12,)."""
     n, d1, d2 = shape(xi, l_e)

@@ -30,9 +30,11 @@ rank owning e1, which never changes (wires do not migrate), so n_prev needs no e
 import numpy as np
 
 from fdpetsc.assembly import Blocks
+from fdpetsc.beam import _hermite
 from fdpetsc.beam._hermite import CENTERLINE_DOFS
 from fdpetsc.contact import pairs as contact_pairs
 from fdpetsc.contact import search
+from fdpetsc.penalty_laws import activation_gap, largest_gap_change
 
 _CONVERGED = (contact_pairs.STATUS_ACTIVE, contact_pairs.STATUS_INACTIVE)
 
@@ -69,7 +71,7 @@ class BeamToBeamContact:
         self.pattern_pairs = np.zeros((0, 2), dtype=np.int64)
         self.changed = False
         # g_act: the gap below which the law has force; pattern_reach: see the module docstring.
-        self.g_act = settings.regularization if settings.law == "linear_quadratic" else 0.0
+        self.g_act = activation_gap(settings.law, settings.regularization)
         self.pattern_reach = 2.0 * settings.search_margin + self.g_act
         self._ghosted = np.zeros(0, dtype=np.int64)  # elements whose DOFs ghost_dofs() gave
         self.hist_key = np.zeros(0, dtype=np.int64)  # e1 * n_el + e2, sorted
@@ -199,6 +201,21 @@ class BeamToBeamContact:
         self._growths += self._extend_pattern(act)
         dofs = np.concatenate([self.cl_dofs[act[:, 0]], self.cl_dofs[act[:, 1]]], axis=1)
         return [Blocks(dofs, res.residual, res.tangent if want_K else None)]
+
+    def largest_gap_change(self, dview, limit):
+        """max |Δḡ| = |n · (Δr1(ξ) − Δr2(η))| of the increment ``dview`` over the pairs it
+        brings within force range, at the closest points of the last evaluation (the current
+        iterate); pairs without a converged projection are left out (``penalty_laws``)."""
+        res = self._last
+        if res is None:
+            return 0.0
+        ok = np.isin(res.status, _CONVERGED)
+        p = self.pairs[ok]
+        e1, e2 = p[:, 0], p[:, 1]
+        d1 = _hermite.points(dview.values(self.cl_dofs[e1]), self.l_e[e1], res.xi[ok])
+        d2 = _hermite.points(dview.values(self.cl_dofs[e2]), self.l_e[e2], res.eta[ok])
+        dgap = np.einsum("ij,ij->i", res.normal_next[ok], d1 - d2)
+        return largest_gap_change(res.gap[ok], dgap, self.g_act, limit)
 
     def accept_step(self):
         res = self._last

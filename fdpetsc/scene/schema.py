@@ -65,6 +65,7 @@ DEFAULTS = {
     "solver.min_step": 1.0e-6,
     "solver.max_step": "= min(1, 4 / solver.steps)",
     "solver.max_increment": None,
+    "solver.max_gap_change": None,
     "solver.cut_factor": 0.5,
     "solver.max_cuts": 10,
     "solver.grow_factor": 1.5,
@@ -449,6 +450,7 @@ class Solver:
     line_search: str
     petsc_options: FrozenMap      # option name without '-' → string value or None (flag)
     max_increment: Optional[float] = None  # mm per Newton iteration (None: unlimited)
+    max_gap_change: Optional[float] = None  # mm of contact gap per Newton iteration (None: unlimited)
 
 
 @_frozen
@@ -1012,7 +1014,7 @@ def _parse_solver(v, p):
     D = "solver."
     keys(v, p, ("steps", "min_step", "max_step", "cut_factor", "max_cuts", "grow_factor",
                 "easy_iterations", "max_iterations", "rtol", "atol", "stol", "line_search",
-                "max_increment", "petsc_options"))
+                "max_increment", "max_gap_change", "petsc_options"))
 
     def g(k):
         return _opt(v, k, D + k)
@@ -1056,6 +1058,8 @@ def _parse_solver(v, p):
         line_search=choice(g("line_search"), join(p, "line_search"), ("bt", "basic", "l2", "cp")),
         max_increment=(number(v["max_increment"], join(p, "max_increment"), gt=0)
                        if "max_increment" in v else None),
+        max_gap_change=(number(v["max_gap_change"], join(p, "max_gap_change"), gt=0)
+                        if "max_gap_change" in v else None),
         petsc_options=FrozenMap(opts))
 
 

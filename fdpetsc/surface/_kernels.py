@@ -77,8 +77,8 @@ def tube_contact(code, params, xt, l_e, R, lam, a, e, length, law, law_params, x
         res = Σ_gp w Φ'(g) Hᵀ ∇g,     K = Σ_gp w Hᵀ (Φ''(g) ∇g ∇gᵀ + Φ'(g) ∇²g) H.
 
     Also per Gauss point the gap g, the axial coordinate X, the projection ζ (NaN when the
-    point is outside [0, length] or on the axis: no contact) and the force density −Φ'(g),
-    and per element the energy.
+    point is outside [0, length] or on the axis: no contact), the force density −Φ'(g) and
+    the gap's gradient ∇g (zero where there is no surface), and per element the energy.
     """
     ne = xt.shape[0]
     ng = xg.shape[0]
@@ -88,6 +88,7 @@ def tube_contact(code, params, xt, l_e, R, lam, a, e, length, law, law_params, x
     axial = np.full((ne, ng), np.nan)
     proj = np.full((ne, ng), np.nan)
     density = np.zeros((ne, ng))
+    gradient = np.zeros((ne, ng, 3))
     energy = np.zeros(ne)
     grad = np.empty(3)
     hess = np.empty((3, 3))
@@ -107,6 +108,7 @@ def tube_contact(code, params, xt, l_e, R, lam, a, e, length, law, law_params, x
             gap[k, q] = g
             axial[k, q] = X
             proj[k, q] = zeta
+            gradient[k, q] = grad
             phi, dphi, ddphi = penalty_law(law, law_params, g)
             if dphi == 0.0 and ddphi == 0.0:
                 continue
@@ -120,4 +122,4 @@ def tube_contact(code, params, xt, l_e, R, lam, a, e, length, law, law_params, x
                         for cj in range(3):
                             tan[k, 3 * i + ci, 3 * j + cj] += w * n[i] * n[j] * (
                                 ddphi * grad[ci] * grad[cj] + dphi * hess[ci, cj])
-    return res, tan, gap, axial, proj, density, energy
+    return res, tan, gap, axial, proj, density, gradient, energy

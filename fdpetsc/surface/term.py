@@ -10,7 +10,9 @@ import dataclasses
 import numpy as np
 
 from fdpetsc.assembly import Blocks
+from fdpetsc.beam import _hermite
 from fdpetsc.beam._hermite import CENTERLINE_DOFS
+from fdpetsc.penalty_laws import activation_gap, largest_gap_change
 from fdpetsc.surface.tube import TubeContact, nodal_forces
 
 
@@ -64,6 +66,20 @@ class BeamToSurfaceContact:
         self._res = res
         self._evaluated = (xt, lam)
         return [Blocks(self.dofs, res, K if want_K else None)]
+
+    def largest_gap_change(self, dview, limit):
+        """max |Δg| = |∇g · Δr(ξ_q)| of the increment ``dview`` over the Gauss points it brings
+        within force range, at the last evaluation (the current iterate; ``penalty_laws``)."""
+        info = self._info
+        if info is None:
+            return 0.0
+        dq = dview.values(self.dofs)
+        dgap = np.empty(info["gap"].shape)
+        for q, xi in enumerate(self.tube.xi):
+            dr = _hermite.points(dq, self.l_e, np.full(self.l_e.size, xi))
+            dgap[:, q] = np.einsum("ij,ij->i", info["gradient"][:, q], dr)
+        g_act = activation_gap(self.tube.law, self.tube.regularization)
+        return largest_gap_change(info["gap"], dgap, g_act, limit)
 
     def applied_force_norm2(self, lam):
         return float(np.sum(self._res[:, [0, 1, 2, 6, 7, 8]] ** 2))

@@ -78,8 +78,8 @@ class TubeContact:
         linear law; normal force
         per unit reference length), ``X`` (ne,ng) axial coordinates, ``zeta`` (ne,ng) the
         projections' axial coordinates, ``min_gap`` (ne,) (NaN if no Gauss point sees the
-        surface), ``energy`` (ne,) element shares of Π_C, ``weights`` (ne,ng) the Gauss
-        weights × l_e/2.
+        surface), ``gradient`` (ne,ng,3) ∇g (zero where there is no surface), ``energy`` (ne,)
+        element shares of Π_C, ``weights`` (ne,ng) the Gauss weights × l_e/2.
         """
         xt = np.ascontiguousarray(xt, dtype=float).reshape(-1, 12)
         ne = xt.shape[0]
@@ -87,14 +87,14 @@ class TubeContact:
         R = np.broadcast_to(np.asarray(R, dtype=float), (ne,)).copy()
         eps = self.penalty if penalty is None else float(penalty)
         law, law_params = law_parameters(self.law, eps, self.regularization)
-        res, tan, gap, axial, zeta, density, energy = _kernels.tube_contact(
+        res, tan, gap, axial, zeta, density, gradient, energy = _kernels.tube_contact(
             self.motion.code, self.motion.params, xt, l_e, R, float(lam),
             self.axis_start, self.axis_direction, self.length, law, law_params, self.xi, self.wi)
         seen = ~np.all(np.isnan(gap), axis=1)
         min_gap = np.full(ne, np.nan)
         min_gap[seen] = np.nanmin(gap[seen], axis=1)
         info = {"gap": gap, "force_density": density, "X": axial, "zeta": zeta,
-                "min_gap": min_gap, "energy": energy,
+                "gradient": gradient, "min_gap": min_gap, "energy": energy,
                 "weights": 0.5 * l_e[:, None] * self.wi[None, :]}
         return res, tan, info
 
