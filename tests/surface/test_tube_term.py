@@ -15,21 +15,26 @@ def tube(r0, r1, length=10.0):
             "motion": {"type": "uniform", "final_inner_radius": r1}}
 
 
-def test_straight_beam_in_a_shrinking_tube(tmp_path):
-    """Beam at radius 1 along the axis, held; tube 1.2 → 1.0: δ(λ) = max(0, 0.2 λ − 0.15)."""
-    L = 8.0
-    scene = {
+def straight_beam_scene(L, tube_length=10.0):
+    """A held beam of length L at radius 1 along the axis (z from 1), 6 elements, in a tube
+    shrinking 1.2 → 1.0 in 4 steps; monitor f: the contact force on it."""
+    return {
         "beams": [{"name": "bar", "curve": {"type": "line", "start": [1, 0, 1], "end": [1, 0, 1 + L]},
                    "elements": 6, "section": {"radius": R}, "material": {"E": 1.0e4, "nu": 0.3}}],
         "node_sets": {"all": {"beam": "bar", "at": "all"}},
         "boundary": [{"set": "all", "fix": "all"}],
         "contact": {"beam_to_surface": {"surface": "tube", "penalty": EPS_C}},
-        "surfaces": {"tube": tube(1.2, 1.0)},
+        "surfaces": {"tube": tube(1.2, 1.0, length=tube_length)},
         "solver": {"steps": 4, "max_step": 0.25},
         "output": {"dir": "out", "vtu": False,
                    "monitors": [{"name": "f", "set": "all", "quantity": "contact_force"}]},
     }
-    path = write_scene(tmp_path, scene)
+
+
+def test_straight_beam_in_a_shrinking_tube(tmp_path):
+    """Beam at radius 1 along the axis, held; tube 1.2 → 1.0: δ(λ) = max(0, 0.2 λ − 0.15)."""
+    L = 8.0
+    path = write_scene(tmp_path, straight_beam_scene(L))
     assert run_inprocess("run", path) == 0
     rows = read_monitors(tmp_path / "out")
     for row in rows[1:]:
@@ -48,17 +53,7 @@ def test_contact_at_the_open_end_of_the_tube_is_reported(tmp_path, capsys):
     """The held beam of the test above in a tube 5.5 long: the element [5, 6.33] of the beam
     z ∈ [1, 9] straddles the tube's end X = 5.5 and is pressed once δ > 0 (λ > 0.75), so
     exactly that step reports one element at the open end and warns."""
-    L = 8.0
-    scene = {
-        "beams": [{"name": "bar", "curve": {"type": "line", "start": [1, 0, 1], "end": [1, 0, 1 + L]},
-                   "elements": 6, "section": {"radius": R}, "material": {"E": 1.0e4, "nu": 0.3}}],
-        "node_sets": {"all": {"beam": "bar", "at": "all"}},
-        "boundary": [{"set": "all", "fix": "all"}],
-        "contact": {"beam_to_surface": {"surface": "tube", "penalty": EPS_C}},
-        "surfaces": {"tube": tube(1.2, 1.0, length=5.5)},
-        "solver": {"steps": 4, "max_step": 0.25},
-        "output": {"dir": "out", "vtu": False},
-    }
+    scene = straight_beam_scene(8.0, tube_length=5.5)
     assert run_inprocess("run", write_scene(tmp_path, scene)) == 0
     log = capsys.readouterr().out
     warnings = [line for line in log.splitlines() if "warning:" in line]
