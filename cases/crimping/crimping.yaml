@@ -28,6 +28,10 @@
 #   N/mm² (the paper gives none; a penetration of 1e-4 mm at 0.01 N/mm), both with the C¹
 #   linear-quadratic law (g0 = 0.02 mm): with the linear law Gauss points touching the moving
 #   tube switch in and out and Newton cycles.
+# - Increments: max_gap_change 0.02 mm (a fifth of r_w) limits what the contacts see, and
+#   max_increment only guards against a runaway (0.5 mm). A displacement limit of 0.05 mm
+#   alone cut 1141 of the 2376 iterations of the full run: the braid's back end slides by up
+#   to 0.5 mm per step as the braid lengthens (docs/solver.md).
 title: radial crimping
 braid:
   wires_per_family: 12
@@ -64,7 +68,8 @@ solver:
   steps: 100
   max_step: 0.01
   max_iterations: 30
-  max_increment: 0.05
+  max_increment: 0.5
+  max_gap_change: 0.02
 output:
   dir: ../../out/crimping
   every: 5

@@ -2,32 +2,6 @@
 # 2 × 6 wires, a third of the length (29.17 mm, 1.03 turns), 24 elements per wire, in a tube of
 # twice that length compressed to an inner radius of 7.5 mm (instead of 6.0) by the same front;
 # Δλ ≤ 0.02 moves the tube wall by at most ≈ 0.08 mm per step. Otherwise crimping.yaml.
-# Radial crimping of the paper (Sec. "Compression test case"; Jedwab & Clerc 1993): the tensile
-# braid (2 × 12 wires, 3.1 turns, β = 61.73°, r_w = 0.11 mm, r_fd = 8.355 mm, l_fd = 87.5 mm),
-# 101 elements per wire, E = 206,000 MPa, G = 81,500 MPa, inside a rigid tube of length 175 mm
-# and thickness 0.1 mm whose inner radius shrinks from 9 mm behind a compression front that
-# travels along the axis.
-# - Tube: the paper prints "inner diameter 9 mm", which cannot enclose a braid of radius
-#   8.355 mm; it is the inner radius (DESIGN.md). The braid sits in the middle of the tube.
-# - Compressed state (our choice; the paper does not print it): inner radius 6.0 mm, i.e. an
-#   inner diameter of 12 mm, 72 % of the braid's outer diameter 16.7 mm.
-# - Front: the paper's sigmoid cannot reach its target at λ = 1 (docs/surface.md); its intent is
-#   implemented as `crimp_front` with width 11.25 mm (= 1/k_t read as a length), travelling
-#   from 2 widths before the braid's front (tube X = 43.75 mm) to 4 widths past the tube's end,
-#   so the braid is compressed over the whole load range; steps of Δλ ≤ 0.01 move the tube
-#   wall by at most ≈ 0.1 mm per step.
-# - Ends: as in the paper, the front wire ends move radially only (local tangential x and axial z
-#   held) and the coinciding wire ends of the two families are coupled (only the front ends
-#   coincide: with 3.1 turns the back ends of the two families are 72° apart). Unlike the paper
-#   the front ends' rotations and tangents are held too and the back ends are held tangentially
-#   (local x): with pinned front ends and free back ends every wire is a mechanism that only
-#   wire contact holds. The paper's A_p = r_w overlaps every crossing, which prestresses its
-#   braid into a structure; with a clear interweave (A_p = 0.2 mm as in the tensile case) Newton
-#   meets singular tangents as soon as the tube touches.
-# - Contact: wire–wire penalty ramped 1 → 500 (the paper's ε_p at λ = 1), wire–tube ε_C = 100
-#   N/mm² (the paper gives none; a penetration of 1e-4 mm at 0.01 N/mm), both with the C¹
-#   linear-quadratic law (g0 = 0.02 mm): with the linear law Gauss points touching the moving
-#   tube switch in and out and Newton cycles.
 title: radial crimping (coarse)
 braid:
   wires_per_family: 6
@@ -64,7 +38,8 @@ solver:
   steps: 50
   max_step: 0.02
   max_iterations: 30
-  max_increment: 0.05
+  max_increment: 0.5
+  max_gap_change: 0.02
 output:
   dir: ../../out/crimping_coarse
   every: 5

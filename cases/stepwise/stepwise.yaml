@@ -4,12 +4,14 @@
 # E = 83,000 MPa, G = 41,500 MPa, wire–wire penalty ramped 1 → 8500; inside a tube of length
 # 34 mm, inner diameter 4.5 mm and thickness 0.1 mm compressed to six segment radii (the
 # paper's table; docs/surface.md explains why the transitions, not the plateaus, are centred).
-# - Interweave amplitude A_p = 1.5 r_w = 22.5 µm, not the paper's A_p = r_w: with the phase π/4
+# - Interweave amplitude A_p = 27 µm = 1.8 r_w, not the paper's A_p = r_w: with the phase π/4
 #   the crossings sit √2 A_p apart, so A_p = r_w overlaps every crossing by 8.8 µm. That overlap
 #   can be allowed (braid.interweave.allowed_overlap) and prestresses the braid as in the
 #   paper, but in our runs Newton diverged from the first increment while the contact pushed
-#   the 4,464 crossings apart (docs/validation.md); 1.5 r_w is the smallest round multiple that
-#   clears them (by 0.17 µm at 299 elements per wire).
+#   the 4,464 crossings apart (docs/validation.md). 27 µm (the same in the 133.6° and 141.6°
+#   variants) leaves every crossing a clearance of 5.2–6.4 µm, above g0 = 3 µm where the
+#   linear-quadratic law starts, so the braid is force-free at λ = 0; with 1.5 r_w (clearance
+#   0.17 µm) all crossings start in the force range and the first increment did not converge.
 # - Activation: k_t = 2 instead of the paper's 20. The activation is normalized, so every point
 #   reaches its segment radius at λ = 1 either way; k_t = 20 puts 86 % of the compression into
 #   the first 10 % of the load range, k_t = 2 spreads it (2.3× faster at λ = 0 than on average).
@@ -18,6 +20,20 @@
 # - Ends as in cases/crimping/crimping.yaml (front ends: radial motion only, rotations and
 #   tangents held; back ends held tangentially; coinciding front ends coupled).
 # - Wire–tube: ε_C = 100 N/mm², both contacts with the C¹ linear-quadratic law, g0 = 3 µm.
+# - Tube: the paper's 34 mm, extended at the back to 48 mm with the last segment's radius
+#   (r0 = 2.25 mm, no compression there). Held axially at its front, the braid lengthens as it
+#   is compressed (≈ 36 mm by ideal helices of constant wire length over these segments) and
+#   would slide out of a 34 mm tube, where the contact force stops abruptly and Newton stalls
+#   (the coarse variant stalled so at λ ≈ 0.73). k_x stays the paper's 20/34 mm⁻¹, so the
+#   radius field over the first 34 mm changes by less than 1 µm; `plateau` (a check of
+#   n ΔX_c + (n − 1) ΔX_trans = length) is left out: the length no longer equals the segments'
+#   span.
+# - Solver: line search `l2`, max_gap_change 3 µm, max_increment 0.05 mm: the braid slides over
+#   its crossings in nearly free modes, where the full Newton step overshoots the contact and
+#   cycles (`basic` needed 4× smaller steps on the coarse variant); the gap limit keeps the
+#   contacts from being overrun without holding back the sliding.
+# - Status: this case does not run to λ = 1 yet: the increment in which the tube first touches
+#   the braid (λ ≈ 0.035) did not converge in the settings tried (docs/validation.md).
 # Variants of the braiding angle (the paper's ±4°): stepwise_133.6.yaml, stepwise_141.6.yaml.
 title: stepwise compression (PED, braiding angle 137.6°)
 braid:
@@ -26,7 +42,7 @@ braid:
   length: 20
   pitch_angle: 68.8
   wire_radius: 0.015
-  interweave: {amplitude: 0.0225, every: 1}
+  interweave: {amplitude: 0.027, every: 1}
   elements_per_wire: 299
   material: {E: 83000, G: 41500}
 node_sets:
@@ -45,14 +61,14 @@ surfaces:
   tube:
     type: tube
     axis: {start: [0, 0, -7], direction: [0, 0, 1]}
-    length: 34
+    length: 48
     inner_radius: 2.25
     thickness: 0.1
     motion:
       type: stepwise
       transition: 1.0625
       k_t: 2
-      plateau: 4.78125
+      k_x: 0.588235
       segments:
         - {center: 2.83, radius: 1.00}
         - {center: 8.50, radius: 1.25}
@@ -64,7 +80,9 @@ solver:
   steps: 200
   max_step: 0.01
   max_iterations: 30
-  max_increment: 0.015
+  max_increment: 0.05
+  max_gap_change: 0.003
+  line_search: l2
 output:
   dir: ../../out/stepwise
   every: 5

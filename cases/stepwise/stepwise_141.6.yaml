@@ -1,26 +1,5 @@
-# Braiding-angle variant of stepwise.yaml (the paper's ±4°): 2β = 141.6°, β = 70.8°. With
-# 299 elements per wire the crossings of the steeper helices need A_p = 25 µm to clear.
-# Stepwise compression of the paper (Sec. "Geometrical test case"; Shapiro et al. 2014): a
-# Pipeline embolization device, 2 × 24 wires, d_fd = 4.25 mm, l_fd = 20 mm, β = 68.8° from the
-# axis (braiding angle 2β = 137.6°), r_w = 15 µm, n_if = 1, 299 elements per wire,
-# E = 83,000 MPa, G = 41,500 MPa, wire–wire penalty ramped 1 → 8500; inside a tube of length
-# 34 mm, inner diameter 4.5 mm and thickness 0.1 mm compressed to six segment radii (the
-# paper's table; docs/surface.md explains why the transitions, not the plateaus, are centred).
-# - Interweave amplitude A_p = 1.5 r_w = 22.5 µm, not the paper's A_p = r_w: with the phase π/4
-#   the crossings sit √2 A_p apart, so A_p = r_w overlaps every crossing by 8.8 µm. That overlap
-#   can be allowed (braid.interweave.allowed_overlap) and prestresses the braid as in the
-#   paper, but in our runs Newton diverged from the first increment while the contact pushed
-#   the 4,464 crossings apart (docs/validation.md); 1.5 r_w is the smallest round multiple that
-#   clears them (by 0.17 µm at 299 elements per wire).
-# - Activation: k_t = 2 instead of the paper's 20. The activation is normalized, so every point
-#   reaches its segment radius at λ = 1 either way; k_t = 20 puts 86 % of the compression into
-#   the first 10 % of the load range, k_t = 2 spreads it (2.3× faster at λ = 0 than on average).
-# - The braid sits in the middle of the tube (tube X = 7 … 27 mm), over segments 2–5 and the
-#   inner halves of 1 and 6.
-# - Ends as in cases/crimping/crimping.yaml (front ends: radial motion only, rotations and
-#   tangents held; back ends held tangentially; coinciding front ends coupled).
-# - Wire–tube: ε_C = 100 N/mm², both contacts with the C¹ linear-quadratic law, g0 = 3 µm.
-# Variants of the braiding angle (the paper's ±4°): stepwise_133.6.yaml, stepwise_141.6.yaml.
+# Braiding-angle variant of stepwise.yaml (the paper's ±4°): 2β = 141.6°, β = 70.8°.
+# Everything else, including A_p = 27 µm and the reasons for each choice: stepwise.yaml.
 title: stepwise compression (PED, braiding angle 141.6°)
 braid:
   wires_per_family: 24
@@ -28,7 +7,7 @@ braid:
   length: 20
   pitch_angle: 70.8
   wire_radius: 0.015
-  interweave: {amplitude: 0.025, every: 1}
+  interweave: {amplitude: 0.027, every: 1}
   elements_per_wire: 299
   material: {E: 83000, G: 41500}
 node_sets:
@@ -47,14 +26,14 @@ surfaces:
   tube:
     type: tube
     axis: {start: [0, 0, -7], direction: [0, 0, 1]}
-    length: 34
+    length: 48
     inner_radius: 2.25
     thickness: 0.1
     motion:
       type: stepwise
       transition: 1.0625
       k_t: 2
-      plateau: 4.78125
+      k_x: 0.588235
       segments:
         - {center: 2.83, radius: 1.00}
         - {center: 8.50, radius: 1.25}
@@ -66,7 +45,9 @@ solver:
   steps: 200
   max_step: 0.01
   max_iterations: 30
-  max_increment: 0.015
+  max_increment: 0.05
+  max_gap_change: 0.003
+  line_search: l2
 output:
   dir: ../../out/stepwise_141.6
   every: 5

@@ -1,9 +1,13 @@
 # Coarse variant of stepwise.yaml for CI (tests/cases/): the PED's wire and braid cross-section
-# (r_fd = 2.125 mm, β = 68.8°, r_w = 15 µm, A_p = 1.5 r_w as in stepwise.yaml) with 2 × 8
-# wires, 6 mm long, 60 elements per wire, in a 10.2 mm tube compressed to three segments (radii
-# 1.85, 1.95, 2.05 mm; plateaus ΔX_c = 3.0 mm, transitions 0.6 mm: 3 ΔX_c + 2 ΔX_trans = l_MC).
-# The wire–wire penalty ramps to 500 instead of 8500: with 8500 the coarse braid needed steps of
-# Δλ ≈ 1e-3 (about 800 steps) past λ = 0.15, too slow for CI. Otherwise stepwise.yaml.
+# (r_fd = 2.125 mm, β = 68.8°, r_w = 15 µm) with 2 × 8 wires, 6 mm long, 60 elements per wire,
+# A_p = 1.5 r_w (clearance 1.7 µm at this mesh), in a tube compressed to three segments (radii
+# 1.85, 1.95, 2.05 mm; transitions 0.6 mm, centres 3.4 mm apart, as if 3 plateaus of 3.0 mm and
+# 2 transitions filled a 10.2 mm tube). The tube is 14 mm long, extended at the back with the
+# last segment's radius (k_x = 20/10.2 mm⁻¹ kept): in a 10.2 mm tube the lengthening braid's
+# back ends slid past the tube's end at λ ≈ 0.73, where the contact force stops and Newton
+# stalled. The wire–wire penalty ramps to 500 instead of 8500: with 8500 the coarse braid
+# needed steps of Δλ ≈ 1e-3 past λ = 0.15 (that run was also in the short tube). Solver
+# settings as in stepwise.yaml. 187 steps, 1448 Newton iterations, 3.6 min on 2 ranks.
 title: stepwise compression (coarse)
 braid:
   wires_per_family: 8
@@ -30,14 +34,14 @@ surfaces:
   tube:
     type: tube
     axis: {start: [0, 0, -2.1], direction: [0, 0, 1]}
-    length: 10.2
+    length: 14.0
     inner_radius: 2.25
     thickness: 0.1
     motion:
       type: stepwise
       transition: 0.6
       k_t: 2
-      plateau: 3.0
+      k_x: 1.960784
       segments:
         - {center: 1.7, radius: 1.85}
         - {center: 5.1, radius: 1.95}
@@ -46,7 +50,9 @@ solver:
   steps: 100
   max_step: 0.01
   max_iterations: 30
-  max_increment: 0.015
+  max_increment: 0.05
+  max_gap_change: 0.003
+  line_search: l2
 output:
   dir: ../../out/stepwise_coarse
   every: 10

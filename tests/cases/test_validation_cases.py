@@ -1,9 +1,5 @@
-"""The coarse variants of the paper's tensile and crimping cases (cases/*/*_coarse.yaml), each
-run once on two ranks through the CLI and post-processed with ``fdpetsc post``.
-
-The stepwise case's coarse variant does not reach λ = 1 in CI time yet (docs/validation.md);
-its post-processing, the MCR of every segment, is tested on a small stepwise run in
-tests/post/test_post_tube.py.
+"""The coarse variants of the paper's three cases (cases/*/*_coarse.yaml), each run once on
+two ranks through the CLI and post-processed with ``fdpetsc post``.
 
 Acceptance (issue 6; the tolerances are the ones docs/validation.md states):
 - tensile: the braid diameter decreases monotonically with the length and stays within
@@ -11,6 +7,10 @@ Acceptance (issue 6; the tolerances are the ones docs/validation.md states):
   elongation;
 - crimping: the average radial pressure grows as the diameter shrinks, once the tube holds
   the braid (pressure above 1 % of its final value);
+- stepwise: the MCR is computed for every segment at every step, and at λ = 1 the tube holds
+  each segment of the braid at its target radius R: the mean centerline radius of its nodes
+  lies between R − 4 r_w (inner layer pressed onto the outer one) and R − r_w (outer layer
+  at the wall);
 - every case: no wire passes through another at any converged step (minimum contact gap
   ≥ −0.1 r_w) and the run reaches λ = 1.
 """
@@ -26,7 +26,7 @@ from tests.conftest import ROOT, read_run, run_cli
 
 JC_DIAMETER_TOL = 0.10  # relative, over the whole stretch (docs/validation.md)
 CASES = {name: os.path.join(ROOT, "cases", name, f"{name}_coarse.yaml")
-         for name in ("tensile", "crimping")}
+         for name in ("tensile", "crimping", "stepwise")}
 
 
 @pytest.fixture(scope="module")
@@ -94,3 +94,20 @@ def test_crimping_pressure_grows_as_the_diameter_shrinks(runs):
     p = np.array([r["pressure"] for r in rows])
     order = np.argsort(-D)
     assert np.all(np.diff(D[order]) < 0) and np.all(np.diff(p[order]) > 0)
+
+
+def test_stepwise_mcr_of_every_segment_and_braid_held_at_the_segment_radii(runs):
+    out = runs("stepwise")
+    rows = _csv(out / "coverage_segments.csv")
+    info = read_run(out)
+    segments = sorted({r["segment"] for r in rows})
+    assert segments == [1.0, 2.0, 3.0]
+    assert len(rows) == 3 * (info["steps"] + 1)
+    assert all(0.0 < r["MCR"] < 100.0 for r in rows)
+    r_w = json.load(open(out / "post.json"))["coverage"]["r_w"]
+    final = [r for r in rows if r["load_factor"] == 1.0]
+    assert len(final) == 3
+    for r in final:
+        R = r["target_radius"]
+        assert r["inner_radius"] == pytest.approx(R, abs=1e-12)
+        assert R - 4 * r_w <= r["braid_radius"] <= R - r_w, r
