@@ -131,8 +131,17 @@ def key_numbers(results, out_root):
         cov = r["post"]["coverage"]
         ref = "≈ 27 %" if name == "stepwise" else "—"
         rows.append(f"| {name} | initial MCR | {cov['MCR_initial']:.1f} % | {ref} |")
+        lam = r["run"].get("load_factor", 0.0)
+        if lam < 1.0:  # the segments' MCR is the compressed state's: none before λ = 1
+            rows.append(f"| {name} | MCR per segment | not reached (run stopped at λ = "
+                        f"{lam:.3g}) | Shapiro [31, 41] % |")
+            continue
         for seg in cov.get("segments", []):
-            inside = SHAPIRO_MCR[0] <= (seg["MCR_final"] or np.nan) <= SHAPIRO_MCR[1]
+            if seg["MCR_final"] is None:
+                rows.append(f"| {name} | MCR segment {seg['segment']} (r_i = {seg['radius']:.2f} "
+                            f"mm) | — (no braid in the segment) | Shapiro [31, 41] % |")
+                continue
+            inside = SHAPIRO_MCR[0] <= seg["MCR_final"] <= SHAPIRO_MCR[1]
             rows.append(f"| {name} | MCR segment {seg['segment']} (r_i = {seg['radius']:.2f} mm) "
                         f"| {_fmt(seg['MCR_final'], '.1f')} % | Shapiro [31, 41] % "
                         f"({'inside' if inside else 'outside'}) |")
