@@ -135,6 +135,33 @@ def surface_pressure(out_dir):
         return float(h5["steps"][last].attrs["surface_pressure"])
 
 
+def _check_segments(scene, segments):
+    _check_surface(scene)
+    name = scene.contact.beam_to_surface.surface
+    motion = scene.surfaces[name].motion
+    if motion is None or motion.type != "stepwise":
+        raise ValueError(f"needs a stepwise motion of the tube '{name}'")
+    n = len(motion.segments)
+    if not isinstance(segments, (list, tuple)) or not segments or any(
+            not isinstance(k, int) or isinstance(k, bool) or not 1 <= k <= n for k in segments):
+        raise ValueError(f"segments must list segment numbers 1 … {n} (got {segments!r})")
+
+
+def _segment_components(segments):
+    return tuple(f"segment_{k}" for k in segments)
+
+
+@quantity(check=_check_segments, components=_segment_components)
+def segment_mcr(out_dir, segments):
+    """MCR [%] of the listed stepwise segments (1 = smallest centre) at the last step: the
+    paper's per-segment metal coverage (docs/postprocessing.md)."""
+    from fdpetsc.post.coverage import segment_mcr as values
+    from fdpetsc.post.results import Results
+
+    mcr = values(Results(out_dir))
+    return [float(mcr[k - 1]) for k in segments]
+
+
 # ------------------------------------------------------------------------- QoI specs
 
 

@@ -10,15 +10,16 @@ from fdpetsc.post.pitch import pitch_angles
 from fdpetsc.post.results import axial_coordinates
 
 
-def collect(results, per_element=16):
-    """(samples, notes): one dict per converged step with ``step``, ``load_factor``,
+def collect(results, per_element=16, last_only=False):
+    """(samples, notes): one dict per converged step (only the last with ``last_only``) with
+    ``step``, ``load_factor``,
     ``beta_X``, ``beta`` (deg), ``rho`` (node distance from the axis), ``w_X``, ``w``,
     ``w_span`` (axial distance of the two crossings) and ``crossings`` (count; w arrays are
     empty and a note says why when a wire folds back along the axis)."""
     start, direction = results.axis()
     nodes = results.braid_end_nodes()
     samples, notes = [], []
-    for attrs, f in results.steps(("positions", "tangents")):
+    for attrs, f in results.steps(("positions", "tangents"), last_only):
         X, _, rho = axial_coordinates(f["positions"][nodes], start, direction)
         smp = {"step": int(attrs["step"]), "load_factor": float(attrs["load_factor"]),
                "beta_X": X, "beta": pitch_angles(f["tangents"][nodes], direction), "rho": rho,

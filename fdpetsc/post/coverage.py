@@ -109,8 +109,10 @@ def write(out_dir, samples, edges, r_w, tube=None, surface=None):
     return files, summary
 
 
-def _write_segments(out_dir, samples, plateaus, r_w, tube):
-    """coverage_segments.csv; returns the per-segment values of the first and last step."""
+def segment_rows(samples, plateaus, r_w, tube):
+    """Per step and stepwise segment (its plateau [X_lo, X_hi]): r_i at the centre, the mean
+    braid radius, β, w, porosity and MCR of the samples inside; returns (rows, per-segment
+    values of the first and last step)."""
     keys = ("step", "load_factor", "segment", "center", "target_radius", "X_lo", "X_hi",
             "inner_radius", "braid_radius", "beta_mean", "w_mean", "porosity", "MCR")
     rows = {k: [] for k in keys}
@@ -129,5 +131,26 @@ def _write_segments(out_dir, samples, plateaus, r_w, tube):
             entry = last.setdefault(p["segment"], dict(p, MCR_initial=mcr))
             entry.update(MCR_final=mcr, beta_final=b, w_final=w, braid_radius_final=rho,
                          inner_radius_final=r_i)
+    return rows, [last[p["segment"]] for p in plateaus]
+
+
+def segment_mcr(results):
+    """MCR [%] of every stepwise segment at the last converged step of ``results`` (segment
+    order), the paper's per-segment measure; ValueError without a stepwise tube."""
+    from fdpetsc.post import braid_samples
+
+    surface = results.contact_surface()
+    if surface is None or surface["motion"].get("type") != "stepwise":
+        raise ValueError("the run has no tube with a stepwise motion")
+    samples, _ = braid_samples.collect(results, last_only=True)
+    r_w = float(np.mean(results.reference["wire_radius"][results.braid_wires]))
+    plateaus = segment_plateaus(surface["motion"], surface["length"])
+    _, last = segment_rows(samples, plateaus, r_w, results.tube())
+    return [p["MCR_final"] for p in last]
+
+
+def _write_segments(out_dir, samples, plateaus, r_w, tube):
+    """coverage_segments.csv; returns the per-segment values of the first and last step."""
+    rows, last = segment_rows(samples, plateaus, r_w, tube)
     write_csv(out_dir, "coverage_segments.csv", rows)
-    return [last[p["segment"]] for p in plateaus]
+    return last

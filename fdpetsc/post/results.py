@@ -78,11 +78,11 @@ class Results:
                            s["inner_radius"], s["motion"], thickness=s["thickness"])
 
     # steps ---------------------------------------------------------------------------------
-    def steps(self, fields):
-        """Yield (attrs, {field: array}) for every converged step, in order; a field a step
-        does not hold is absent from its dict."""
+    def steps(self, fields, last_only=False):
+        """Yield (attrs, {field: array}) for every converged step, in order (only the last
+        one with ``last_only``); a field a step does not hold is absent from its dict."""
         with h5py.File(self.path("results.h5"), "r") as h5:
-            for name in self.step_names:
+            for name in self.step_names[-1:] if last_only else self.step_names:
                 g = h5["steps"][name]
                 yield dict(g.attrs), {f: g[f][()] for f in fields if f in g}
 

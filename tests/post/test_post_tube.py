@@ -168,3 +168,15 @@ def test_coverage_per_segment_of_a_stepwise_tube(tmp_path):
     assert seg[1]["MCR_final"] == pytest.approx(rows[-1]["MCR"], rel=1e-9)
     assert seg[0]["MCR_initial"] == pytest.approx(rows[0]["MCR"], rel=1e-9)
     assert (out / "coverage.png").stat().st_size > 10_000
+    # The study/sweep quantity reads the same per-segment MCR at the last step.
+    from fdpetsc.quantities import QUANTITIES
+    from fdpetsc.scene import load_scene
+
+    qoi = QUANTITIES["segment_mcr"]
+    assert qoi.read(str(out), segments=[2, 1]) == pytest.approx([by_hand, by_hand], rel=1e-3)
+    assert qoi.components(segments=[2, 1]) == ("segment_2", "segment_1")
+    parsed = load_scene(str(tmp_path / "scene.yaml"))
+    qoi.check(parsed, segments=[1, 2])
+    for bad in ([3], [], [1.5], "1"):
+        with pytest.raises(ValueError, match="segments must list segment numbers 1 … 2"):
+            qoi.check(parsed, segments=bad)
