@@ -15,6 +15,7 @@ from fdpetsc import rotations
 from fdpetsc.assembly import Assembler, Dirichlet, NodalFrames
 from fdpetsc.beam.term import BeamElasticity
 from fdpetsc.loads import NodalLoads
+from fdpetsc.reductions import global_max
 from fdpetsc.timers import Timers
 
 DOF_NAMES = {"x": ("pos", 0), "y": ("pos", 1), "z": ("pos", 2),
@@ -161,11 +162,9 @@ class Problem:
     def largest_gap_change(self, X, dX, lam, limit):
         """Largest change of a contact gap that the increment dX at X brings into or moves
         within the force range, linearized, over every contact Term (collective)."""
-        from mpi4py import MPI
-
         self.assembler.evaluate(X, lam)
         changes = self._each("largest_gap_change", self.assembler.view(dX), limit)
-        return self.comm.tompi4py().allreduce(max(changes, default=0.0), op=MPI.MAX)
+        return global_max(self.comm.tompi4py(), max(changes, default=0.0))
 
     def step_warnings(self):
         return [w for ws in self._each("step_warnings") for w in ws]

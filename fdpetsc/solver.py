@@ -25,6 +25,8 @@ import numpy as np
 import fdpetsc  # noqa: F401
 from petsc4py import PETSc
 
+from fdpetsc.reductions import global_max
+
 DEFAULT_PETSC_OPTIONS = {
     "snes_type": "newtonls",
     "snes_linesearch_type": "bt",
@@ -36,12 +38,6 @@ DEFAULT_PETSC_OPTIONS = {
 
 DIVERGENCE_FACTOR = 1.0e8  # |R| above this multiple of the increment's first residual: diverged
 MAX_RESOLVES = 5  # re-solves of one step for contact pairs found only at its converged state
-
-
-def _mpi_max():
-    from mpi4py import MPI
-
-    return MPI.MAX
 
 
 class SolveFailed(Exception):
@@ -168,16 +164,17 @@ class LoadStepper:
     def _largest_move(self, Y, dofs):
         y = Y.getArray(readonly=True)
         m = float(np.abs(y[dofs]).max()) if dofs.size else 0.0
-        return self.problem.comm.tompi4py().allreduce(m, op=_mpi_max())
+        return global_max(self.problem.comm.tompi4py(), m)
 
-    def _scale_to_limits(self, X, Y, allowance):
+    def _scale_to_limits(self, X, Y, move_floor=0.0):
         """Scale the increment Y at X so that no centerline point moves more than
-        ``max_increment`` + ``allowance`` and no contact gap within reach of the force range
-        changes by more than ``max_gap_change`` (linearized); counts a limited iteration."""
+        max(``max_increment``, ``move_floor``) and no contact gap within reach of the force
+        range changes by more than ``max_gap_change`` (linearized); counts a limited
+        iteration."""
         scale = 1.0
         if self.s.max_increment is not None:
             m = self._largest_move(Y, self._position_dofs)
-            limit = self.s.max_increment + allowance
+            limit = max(self.s.max_increment, move_floor)
             if m > limit:
                 scale = limit / m
         if self.s.max_gap_change is not None:
@@ -192,7 +189,7 @@ class LoadStepper:
     def _limit_increment(self, X, Y):
         """Line-search pre-check: a step that carries wires far past each other (or into the
         tube) before their contact is seen cannot be taken back by Newton."""
-        self._scale_to_limits(X, Y, 0.0)
+        self._scale_to_limits(X, Y)
         return True
 
     def _limit_predictor(self, U_n, dU):
@@ -200,8 +197,7 @@ class LoadStepper:
         does not yet hold sends it millimetres away. A point may move as far as the largest
         prescribed displacement increment if that exceeds ``max_increment`` (the Dirichlet
         rows then restore the prescribed values exactly)."""
-        prescribed = self._largest_move(dU, self._prescribed_position_dofs)
-        self._scale_to_limits(U_n, dU, max(0.0, prescribed - (self.s.max_increment or 0.0)))
+        self._scale_to_limits(U_n, dU, self._largest_move(dU, self._prescribed_position_dofs))
 
     def _jacobian(self, snes, X, J, P):
         self.assembler.jacobian(X, P, self._lam_target)

@@ -35,6 +35,7 @@ from fdpetsc.beam._hermite import CENTERLINE_DOFS
 from fdpetsc.contact import pairs as contact_pairs
 from fdpetsc.contact import search
 from fdpetsc.penalty_laws import activation_gap, largest_gap_change
+from fdpetsc.reductions import global_min
 
 _CONVERGED = (contact_pairs.STATUS_ACTIVE, contact_pairs.STATUS_INACTIVE)
 
@@ -232,7 +233,7 @@ class BeamToBeamContact:
         self.stats["pattern_pairs"] = int(counts[4])
         self.stats["pattern_growths"] += int(counts[5])
         gaps = res.gap[ok]
-        g = self.mpi.allreduce(float(gaps.min()) if gaps.size else np.inf, op=_min_op())
+        g = global_min(self.mpi, float(gaps.min()) if gaps.size else np.inf)
         self.stats.update(candidate_pairs=int(counts[0]), active_pairs=int(counts[1]),
                           degenerate_pairs=int(counts[2]), not_converged_pairs=int(counts[3]),
                           min_gap=None if not np.isfinite(g) else g)
@@ -335,9 +336,3 @@ class BeamToBeamContact:
         mine = mine[np.argsort(key[mine])]
         self.hist_key, self.hist_n, self.hist_xi = key[mine], state["hist_n"][mine], state["hist_xi"][mine]
         self.stats = dict(state["stats"])
-
-
-def _min_op():
-    from mpi4py import MPI
-
-    return MPI.MIN

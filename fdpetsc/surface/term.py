@@ -13,6 +13,7 @@ from fdpetsc.assembly import Blocks
 from fdpetsc.beam import _hermite
 from fdpetsc.beam._hermite import CENTERLINE_DOFS
 from fdpetsc.penalty_laws import activation_gap, largest_gap_change
+from fdpetsc.reductions import global_min
 from fdpetsc.surface.tube import TubeContact, nodal_forces
 
 
@@ -51,6 +52,7 @@ class BeamToSurfaceContact:
         self.end_nodes = lay.elements[self.elements][:, :2]  # x_a, x_b of each element
         self._res = np.zeros((self.elements.size, 12))
         self._info = None
+        self.g_act = activation_gap(tube.law, tube.regularization)  # the law's force starts here
         self._evaluated = None  # (xt, λ) of the last evaluation
         self.stats = {}
 
@@ -78,8 +80,7 @@ class BeamToSurfaceContact:
         for q, xi in enumerate(self.tube.xi):
             dr = _hermite.points(dq, self.l_e, np.full(self.l_e.size, xi))
             dgap[:, q] = np.einsum("ij,ij->i", info["gradient"][:, q], dr)
-        g_act = activation_gap(self.tube.law, self.tube.regularization)
-        return largest_gap_change(info["gap"], dgap, g_act, limit)
+        return largest_gap_change(info["gap"], dgap, self.g_act, limit)
 
     def applied_force_norm2(self, lam):
         return float(np.sum(self._res[:, [0, 1, 2, 6, 7, 8]] ** 2))
@@ -98,8 +99,7 @@ class BeamToSurfaceContact:
         summary = self.tube.radial_force_summary(f, x, lam)
         total = self.mpi.allreduce(summary["total_radial_force"])
         gap = self._info["min_gap"]
-        g = self.mpi.allreduce(float(np.nanmin(gap)) if np.isfinite(gap).any() else np.inf,
-                               op=_min())
+        g = global_min(self.mpi, float(np.nanmin(gap)) if np.isfinite(gap).any() else np.inf)
         at_end = self.mpi.allreduce(int(np.count_nonzero(self.at_open_end(self._info))))
         self.stats = {"surface_total_radial_force": total,
                       "surface_pressure": total / summary["area"],
@@ -148,9 +148,3 @@ class BeamToSurfaceContact:
 
     def restore(self, state):
         self.stats = dict(state["stats"])
-
-
-def _min():
-    from mpi4py import MPI
-
-    return MPI.MIN
