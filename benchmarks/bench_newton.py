@@ -30,6 +30,8 @@ import numpy as np
 import common
 from common import PETSc, timed
 
+from fdpetsc.solver import factorization_options
+
 REPEAT = {"tensile": 7, "ped": 3, "2x32": 2}
 ORDERINGS = {0: "AMD", 2: "AMF", 3: "SCOTCH", 4: "PORD", 5: "METIS", 6: "QAMD"}
 
@@ -48,9 +50,10 @@ def _option_sets(text):
 
 
 class LinearSolver:
-    """KSP preonly + LU (MUMPS unless the options say otherwise) of one Jacobian."""
+    """KSP preonly + the factorization a run of this problem uses (LDLᵀ for a symmetric
+    tangent, else LU; MUMPS), unless the options say otherwise, of one Jacobian."""
 
-    def __init__(self, J, options=None):
+    def __init__(self, J, pc_type, options=None):
         self.J = J
         db = PETSc.Options()
         options = dict(options or {})
@@ -59,7 +62,7 @@ class LinearSolver:
         self.ksp = PETSc.KSP().create(comm=J.getComm())
         self.ksp.setType("preonly")
         pc = self.ksp.getPC()
-        pc.setType("lu")
+        pc.setType(pc_type)
         pc.setFactorSolverType("mumps")
         self.ksp.setFromOptions()
         t = time.perf_counter()
@@ -158,7 +161,9 @@ def measure(name, contact=False, full_pattern=False, option_sets=(), repeat=None
                     "factor_cpu": fac["cpu"], "solve_s": sol["wall"], "solve_cpu": sol["cpu"],
                     **solver.info()}
 
-        solver = LinearSolver(J)
+        pc_type = factorization_options(problem.symmetric_tangent)["pc_type"]
+        out["pc_type"] = pc_type
+        solver = LinearSolver(J, pc_type)
         out.update(linear_figures(solver))
         r = F.duplicate()
         J.mult(dx, r)
@@ -177,7 +182,7 @@ def measure(name, contact=False, full_pattern=False, option_sets=(), repeat=None
         solver.destroy()
         out["options"] = []
         for opts in option_sets:
-            s = LinearSolver(J, opts)
+            s = LinearSolver(J, pc_type, opts)
             out["options"].append({"options": opts, **linear_figures(s)})
             s.destroy()
     out["peak_memory_mb"] = common.peak_memory_mb()

@@ -88,7 +88,7 @@ def main(argv=None):
     ap.add_argument("--steps", type=int, default=2)
     ap.add_argument("--full-pattern", action="store_true")
     ap.add_argument("--options", default="", help="PETSc options of the solve, as in "
-                    "bench_newton.py (one set), e.g. pc_type=cholesky")
+                    "bench_newton.py (one set), e.g. pc_type=lu")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     opts = _option_sets(args.options)

@@ -9,7 +9,7 @@ ranks), so its peak memory (ru_maxrss) is its own. Sections:
    evaluation, MUMPS factor + solve, the whole iteration and its ratio to factor + solve
    (target ≤ 1.3), peak memory; with the contact pattern restricted to pairs near contact
    and with every box candidate in it (the pattern before the restriction);
-2. MUMPS settings for the contact Jacobian (orderings, workspace, LDLᵀ);
+2. MUMPS settings for the contact Jacobian (orderings, workspace, LU against the default LDLᵀ);
 3. a short real solve with contact: the same split from the run's own timers, restricted
    vs full pattern (same Newton iterates);
 4. growth of assembly and contact search with model size, with growth exponents;
@@ -51,13 +51,14 @@ OPTION_SETS = {  # label → PETSc options of the factorization (bench_newton --
     "METIS (ICNTL(7) = 5)": "icntl_7=5",
     "SCOTCH (ICNTL(7) = 3)": "icntl_7=3",
     "workspace ICNTL(14) = 5 %": "icntl_14=5",
-    "LDLᵀ: pc_type cholesky": "pc_type=cholesky,pc_factor_mat_solver_type=mumps",
+    "LU: pc_type lu (the default before LDLᵀ)": "pc_type=lu",
 }
-QUICK_OPTION_SETS = ("AMD  (ICNTL(7) = 0)", "METIS (ICNTL(7) = 5)", "LDLᵀ: pc_type cholesky")
+QUICK_OPTION_SETS = ("AMD  (ICNTL(7) = 0)", "METIS (ICNTL(7) = 5)",
+                     "LU: pc_type lu (the default before LDLᵀ)")
 PARALLEL_OPTION_SETS = {
     "parallel ordering ICNTL(28) = 2, PT-SCOTCH": "icntl_28=2,icntl_29=1",
     "parallel ordering ICNTL(28) = 2, ParMETIS": "icntl_28=2,icntl_29=2",
-    "LDLᵀ: pc_type cholesky": "pc_type=cholesky,pc_factor_mat_solver_type=mumps",
+    "LU: pc_type lu (the default before LDLᵀ)": "pc_type=lu",
 }
 
 

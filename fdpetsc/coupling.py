@@ -72,6 +72,7 @@ class PositionalCoupling:
 
     name = "positional coupling"
     timer = "assembly"
+    symmetric_tangent = True  # Hessian of ½ ε_CP |gap|²
 
     def __init__(self, model, rank, pairs, penalty):
         lay = model.layout

@@ -40,6 +40,11 @@ class NodalLoads:
     def __bool__(self):
         return bool(len(self.force_dofs) or len(self.moment_dofs))
 
+    @property
+    def symmetric_tangent(self):
+        """Dead forces have no tangent; a dead moment's −λ ∂(T(ψ)ᵀM)/∂ψ is not symmetric."""
+        return not len(self.moment_dofs)
+
     def pattern(self):
         return [self.moment_dofs]
 

@@ -15,7 +15,7 @@ from fdpetsc import rotations
 from fdpetsc.assembly import Assembler, Dirichlet, NodalFrames
 from fdpetsc.beam.term import BeamElasticity
 from fdpetsc.loads import NodalLoads
-from fdpetsc.reductions import global_max
+from fdpetsc.reductions import global_max, global_min
 from fdpetsc.timers import Timers
 
 DOF_NAMES = {"x": ("pos", 0), "y": ("pos", 1), "z": ("pos", 2),
@@ -122,6 +122,16 @@ class Problem:
     @property
     def term_names(self):
         return [t.name for t in self.terms]
+
+    @property
+    def symmetric_tangent(self):
+        """Whether the Jacobian is symmetric, so that LDLᵀ can factor it: every Term says so
+        (``symmetric_tangent``; a Term that does not is taken as unsymmetric). The Dirichlet
+        rows and columns are eliminated together (``zeroRowsColumns``), which keeps it.
+        Collective: a moment load lives on the rank owning its node, and all ranks must pick
+        the same factorization."""
+        local = all(getattr(t, "symmetric_tangent", False) for t in self.terms)
+        return bool(global_min(self.comm.tompi4py(), int(local)))
 
     # step protocol used by the LoadStepper ---------------------------------------------------
     def begin_step(self, U, lam):

@@ -1,6 +1,7 @@
 """Load stepping: one PETSc SNES solve per increment of the load factor λ ∈ [0, 1].
 
-SNES (``newtonls`` with a line search; KSP ``preonly`` + LU with MUMPS by default) solves
+SNES (``newtonls`` with a line search; KSP ``preonly`` + a MUMPS factorization by default:
+LDLᵀ, ``pc_type cholesky``, when every Term's tangent is symmetric, LU otherwise) solves
 R(U; λ) = 0 for each increment. Around it an adaptive controller
 
 - predicts each increment with the tangent at the last converged state, carrying the load
@@ -31,9 +32,27 @@ DEFAULT_PETSC_OPTIONS = {
     "snes_type": "newtonls",
     "snes_linesearch_type": "bt",
     "ksp_type": "preonly",
-    "pc_type": "lu",
     "pc_factor_mat_solver_type": "mumps",
 }
+# l2 and cp accept any secant λ up to snes_linesearch_maxstep (PETSc's default 1e8), so they
+# lengthen the Newton step as readily as they shorten it. That undoes max_increment and
+# max_gap_change (the PED braid's first tube contact: λ = 20–300 on limited steps, |R| from
+# 0.7 to 700); capped at 1 they may only shorten it. (bt reads maxstep as a length: not set.)
+SECANT_LINE_SEARCHES = ("l2", "cp")
+
+
+def factorization_options(symmetric):
+    """``pc_type``: MUMPS LDLᵀ (symmetric indefinite, SYM = 2) halves the factor's entries
+    and cuts its time by a third to a half for the braids (docs/performance.md); LU when a
+    Term's tangent is not symmetric (a dead moment load)."""
+    return {"pc_type": "cholesky" if symmetric else "lu"}
+
+
+def line_search_options(line_search):
+    opts = {"snes_linesearch_type": line_search}
+    if line_search in SECANT_LINE_SEARCHES:
+        opts["snes_linesearch_maxstep"] = 1.0
+    return opts
 
 
 DIVERGENCE_FACTOR = 1.0e8  # |R| above this multiple of the increment's first residual: diverged
@@ -94,7 +113,8 @@ class LoadStepper:
         self.log = log if problem.comm.getRank() == 0 else (lambda *a, **k: None)
         self.lam = 0.0
         self._lam_target = 0.0
-        applied = _apply_scene_options({"snes_linesearch_type": settings.line_search,
+        applied = _apply_scene_options({**factorization_options(problem.symmetric_tangent),
+                                        **line_search_options(settings.line_search),
                                         **dict(settings.petsc_options or {})})
         snes = PETSc.SNES().create(comm=problem.comm)
         snes.setFunction(self._residual, self.assembler.F)

@@ -16,6 +16,7 @@ ROTATION_DOFS = np.array([3, 4, 5, 12, 13, 14, 18, 19, 20], dtype=np.int64)
 class BeamElasticity:
     name = "beam elasticity"
     timer = "assembly"
+    symmetric_tangent = True  # K_e = ∂²Π_e/∂q² in the additive ψ of the step
 
     def __init__(self, kinematics, elements, CF, CM, rules=None):
         """``elements``: global ids of the elements this rank evaluates; CF, CM (n_el, 3)."""

@@ -51,6 +51,7 @@ def _keeps_history(res):
 class BeamToBeamContact:
     name = "beam-to-beam contact"
     timer = "contact_evaluation"
+    symmetric_tangent = True  # Hessian of ½ ε g² at the closest points (ξ, η stationary)
 
     def __init__(self, model, rank, settings, comm, timers):
         lay = model.layout

@@ -37,6 +37,7 @@ def tube_from_scene(name, surface, settings):
 class BeamToSurfaceContact:
     name = "beam-to-surface contact"
     timer = "contact_evaluation"
+    symmetric_tangent = True  # Hessian of the penalty potential of the Gauss-point gaps
 
     def __init__(self, model, rank, tube, penalty, comm):
         lay = model.layout

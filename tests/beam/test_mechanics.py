@@ -161,3 +161,22 @@ def test_max_increment_limits_newton_steps_without_changing_the_solution(tmp_pat
     assert lim_run["newton_iterations"] > free_run["newton_iterations"]
     assert limited[-1]["tip.y"] == pytest.approx(free[-1]["tip.y"], rel=1e-8)
     assert -limited[-1]["tip.y"] == pytest.approx(cantilever_tip_load(5.0).deflection, rel=2e-3)
+
+
+@pytest.mark.parametrize("line_search", ["basic", "l2", "cp"])
+def test_line_search_does_not_lengthen_a_limited_step(tmp_path, line_search):
+    """A bar pulled axially has a residual linear in the increment, so l2's quadratic fit and
+    cp's secant find the minimum far beyond a step shortened by max_increment (λ = 1/scale:
+    1–2 iterations uncapped). Capped at λ = 1, each iteration and the predictor move the tip
+    at most max_increment: reaching u_tip takes at least u_tip / max_increment of them."""
+    limit = 1.0e-8
+    scene = cantilever(8, steps=1, max_increment=limit, max_iterations=200,
+                       line_search=line_search)
+    scene["loads"] = [{"set": "tip", "force": [1.0, 0.0, 0.0]}]
+    rows, run = tip_after_run(tmp_path, scene)
+    u_tip = rows[-1]["tip.x"]
+    assert u_tip > 10 * limit
+    assert run["newton_iterations"] + run["steps"] + run["cut_steps"] >= u_tip / limit
+    # 1/EA = R²/4 for this bar; the clamp also holds |t| at the root (no axial strain there),
+    # which stiffens the first of the 8 elements.
+    assert u_tip == pytest.approx(R**2 / 4.0, rel=0.03)

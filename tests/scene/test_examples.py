@@ -148,8 +148,8 @@ def test_defaults(tmp_path):
     assert (v.steps, v.min_step, v.max_step, v.cut_factor, v.max_cuts, v.grow_factor,
             v.easy_iterations, v.max_iterations, v.rtol, v.atol, v.stol, v.line_search) == \
         (10, 1e-6, 0.4, 0.5, 10, 1.5, 4, 25, 1e-8, 1e-10, 1e-12, "basic")
-    assert dict(v.petsc_options) == {"ksp_type": "preonly", "pc_type": "lu",
-                                     "pc_factor_mat_solver_type": "mumps"}
+    # pc_type is left to the solver: LDLᵀ for symmetric tangents, LU otherwise
+    assert dict(v.petsc_options) == {"ksp_type": "preonly", "pc_factor_mat_solver_type": "mumps"}
     assert dict(v.petsc_options) == DEFAULTS["solver.petsc_options"]
     o = s.output
     assert (o.every, o.vtu, o.hdf5) == (1, True, True)
@@ -193,7 +193,7 @@ def test_extras_roundtrip():
     po = s.solver.petsc_options
     assert po["snes_monitor"] is None and po["ksp_type"] == "gmres"
     assert po["pc_factor_levels"] == "2" and po["snes_converged_reason"] == "true"
-    assert po["pc_type"] == "lu"
+    assert "pc_type" not in po
     bb = s.contact.beam_to_beam
     assert (bb.candidates, bb.search, bb.search_margin, bb.exclude_neighbours,
             bb.history_normal) == ("opposite_families", "per_step", 0.3, 2, False)
