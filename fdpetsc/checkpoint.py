@@ -29,6 +29,10 @@ VERSION = 1
 # Scene fields that change neither the solution nor the files written: not compared.
 # output.dir is left out too: the checkpoint is found there (--out or a moved scene file).
 UNCOMPARED = ("title", "source", "base_dir")
+# Compared, but a restart may change it: the load-step controller and Newton's settings decide
+# how the same problem is solved (a run that stalled continues with smaller increments or
+# tighter limits), not which problem.
+RESTART_MAY_CHANGE = ("solver",)
 _JSON = "_json"
 
 
@@ -129,10 +133,13 @@ def _load(out_dir, scene, term_names):
     tree = read(path)
     now = scene_digest(scene)
     changed = sorted(k for k in set(now) | set(tree["scene"]) if now.get(k) != tree["scene"].get(k))
-    if changed:
+    refused = [k for k in changed if k not in RESTART_MAY_CHANGE]
+    if refused:
         raise CheckpointError(f"{path} belongs to a different scene: section(s) "
-                              f"{', '.join(changed)} changed since it was written (a restart "
-                              "continues the same scene; run without --restart to start over)")
+                              f"{', '.join(refused)} changed since it was written (a restart "
+                              "continues the same scene, only `solver` may change; run without "
+                              "--restart to start over)")
+    tree["changed_sections"] = changed
     if list(tree["problem"]["term_names"]) != list(term_names):
         raise CheckpointError(f"{path} was written with the Terms {tree['problem']['term_names']}, "
                               f"this scene has {list(term_names)}")

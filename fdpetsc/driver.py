@@ -213,6 +213,10 @@ def run(scene_path, out=None, restart=False):
     if saved is None:
         write(StepRecord(0, 0.0, 0.0, 0, 0.0, 0, 0.0, []))
     else:
+        if "solver" in saved["changed_sections"]:
+            stepper.dlam = min(stepper.dlam, scene.solver.max_step)
+            _say("the solver settings differ from those of the checkpoint's run: continuing "
+                 "with this scene's (the next Δλ at most its max_step)")
         _say(f"restarted from step {stepper.steps_done} at λ = {stepper.lam:.6f} (checkpoint "
              f"written on {saved['ranks']} rank(s)); next Δλ = {stepper.dlam:.3e}")
         output.write_summary(_run_summary(scene, model, problem, stepper, "running", checks))

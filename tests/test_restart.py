@@ -277,6 +277,29 @@ def _snapshot(out):
             for f in os.listdir(out)}
 
 
+def test_restart_may_change_the_solver_settings(tmp_path, capsys):
+    """A run that failed (no cut allowed) continues from its checkpoint with other solver
+    settings, keeping its converged steps, and ends where the uninterrupted run ends: the
+    loads are conservative, so the state at λ = 1 does not depend on the λ sequence."""
+    ref = tmp_path / "ref"
+    assert run_inprocess("run", write_scene(tmp_path, cantilever(), "ref.yaml"), ref) == 0
+    failing = cantilever()
+    failing["solver"]["max_cuts"] = 0
+    out = tmp_path / "o"
+    assert run_inprocess("run", write_scene(tmp_path, failing, "failing.yaml"), out) == 1
+    run = read_run(out)
+    assert run["status"] == "failed" and run["last_converged_step"] >= 2
+    kept = read_monitors(out)
+    capsys.readouterr()
+    assert _restart_inprocess(write_scene(tmp_path, cantilever(), "fixed.yaml"), out) == 0
+    assert "solver settings differ" in capsys.readouterr().out
+    rows, ref_rows = read_monitors(out), read_monitors(ref)
+    assert rows[:len(kept)] == kept
+    assert read_run(out)["status"] == "converged" and rows[-1]["load_factor"] == 1.0
+    for key in ("tip.x", "tip.y", "tip.z", "rot.z"):
+        assert rows[-1][key] == pytest.approx(ref_rows[-1][key], rel=1e-7, abs=1e-9)
+
+
 def test_restart_refusals(tmp_path, capsys):
     scene = cantilever()
     path = write_scene(tmp_path, scene)
