@@ -51,14 +51,14 @@ OPTION_SETS = {  # label → PETSc options of the factorization (bench_newton --
     "METIS (ICNTL(7) = 5)": "icntl_7=5",
     "SCOTCH (ICNTL(7) = 3)": "icntl_7=3",
     "workspace ICNTL(14) = 5 %": "icntl_14=5",
-    "LU: pc_type lu (the default before LDLᵀ)": "pc_type=lu",
+    "LU: pc_type lu (the default before LDLᵀ)": "pc_type=lu,pc_factor_mat_solver_type=mumps",
 }
 QUICK_OPTION_SETS = ("AMD  (ICNTL(7) = 0)", "METIS (ICNTL(7) = 5)",
                      "LU: pc_type lu (the default before LDLᵀ)")
 PARALLEL_OPTION_SETS = {
     "parallel ordering ICNTL(28) = 2, PT-SCOTCH": "icntl_28=2,icntl_29=1",
     "parallel ordering ICNTL(28) = 2, ParMETIS": "icntl_28=2,icntl_29=2",
-    "LU: pc_type lu (the default before LDLᵀ)": "pc_type=lu",
+    "LU: pc_type lu (the default before LDLᵀ)": "pc_type=lu,pc_factor_mat_solver_type=mumps",
 }
 
 

@@ -28,12 +28,15 @@
 #   radius field over the first 34 mm changes by less than 1 µm; `plateau` (a check of
 #   n ΔX_c + (n − 1) ΔX_trans = length) is left out: the length no longer equals the segments'
 #   span.
-# - Solver: line search `l2`, max_gap_change 3 µm, max_increment 0.05 mm: the braid slides over
-#   its crossings in nearly free modes, where the full Newton step overshoots the contact and
-#   cycles (`basic` needed 4× smaller steps on the coarse variant); the gap limit keeps the
-#   contacts from being overrun without holding back the sliding.
+# - Solver: max_gap_change 3 µm, max_increment 0.05 mm: the braid slides over its crossings in
+#   nearly free modes, where the full Newton step overshoots the contact and cycles; the gap
+#   limit keeps the contacts from being overrun without holding back the sliding. Line search
+#   `basic`: `l2`, capped at λ = 1, needed the same steps and iterations on the coarse variant
+#   (190 steps, 1522 against 1534 iterations) at two residual evaluations per iteration
+#   (233 s against 145 s on 2 ranks).
 # - Status: this case does not run to λ = 1 yet: the increment in which the tube first touches
-#   the braid (λ ≈ 0.035) did not converge in the settings tried (docs/validation.md).
+#   the braid (λ ≈ 0.035) does not converge in 30 iterations; the residual falls by a few per
+#   cent per iteration (docs/validation.md).
 # Variants of the braiding angle (the paper's ±4°): stepwise_133.6.yaml, stepwise_141.6.yaml.
 title: stepwise compression (PED, braiding angle 137.6°)
 braid:
@@ -82,7 +85,7 @@ solver:
   max_iterations: 30
   max_increment: 0.05
   max_gap_change: 0.003
-  line_search: l2
+  line_search: basic
 output:
   dir: ../../out/stepwise
   every: 5

@@ -47,7 +47,7 @@ solver:
   max_iterations: 30
   max_increment: 0.05
   max_gap_change: 0.003
-  line_search: l2
+  line_search: basic
 output:
   dir: ../../out/stepwise_133.6
   every: 5

@@ -7,7 +7,7 @@
 # back ends slid past the tube's end at λ ≈ 0.73, where the contact force stops and Newton
 # stalled. The wire–wire penalty ramps to 500 instead of 8500: with 8500 the coarse braid
 # needed steps of Δλ ≈ 1e-3 past λ = 0.15 (that run was also in the short tube). Solver
-# settings as in stepwise.yaml. 187 steps, 1448 Newton iterations, 3.6 min on 2 ranks.
+# settings as in stepwise.yaml. 190 steps, 1534 Newton iterations, 1 cut, 2.4 min on 2 ranks.
 title: stepwise compression (coarse)
 braid:
   wires_per_family: 8
@@ -52,7 +52,7 @@ solver:
   max_iterations: 30
   max_increment: 0.05
   max_gap_change: 0.003
-  line_search: l2
+  line_search: basic
 output:
   dir: ../../out/stepwise_coarse
   every: 10

@@ -160,12 +160,26 @@ def rotation_jets(psi, qn, l_e, xi_f, xi_m, S, lam, kap):
     ps = S[_PS:_PS + 3]
     dps = S[_DPS:_DPS + 3]
     for g in range(xi_f.shape[0]):
-        _interpolate(xi_f[g], l_e, S, ps, dps)
-        _quat_exp(ps, S[_X], S[_CJ], S[_SJ], S[_E:_E + 4])
-        _qmul(qr, S[_E:_E + 4], S[_QG:_QG + 4])
-        _quat_to_matrix(S[_QG:_QG + 4], lam[g])
+        # At ξ = −1, 0, 1 (the default Gauss–Lobatto force points) Ψ(ξ) is Ψ_a, 0, Ψ_b, so
+        # Λ(ξ) = Λ_r exp(Ψ(ξ)) is the nodal triad Λ_a, Λ_r, Λ_b (q or −q: the same Λ).
+        if xi_f[g] == -1.0:
+            _quat_to_matrix(S[_Q:_Q + 4], lam[g])
+        elif xi_f[g] == 1.0:
+            _quat_to_matrix(S[_Q + 4:_Q + 8], lam[g])
+        elif xi_f[g] == 0.0:
+            _quat_to_matrix(qr, lam[g])
+        else:
+            _interpolate(xi_f[g], l_e, S, ps, dps)
+            _quat_exp(ps, S[_X], S[_CJ], S[_SJ], S[_E:_E + 4])
+            _qmul(qr, S[_E:_E + 4], S[_QG:_QG + 4])
+            _quat_to_matrix(S[_QG:_QG + 4], lam[g])
     for g in range(xi_m.shape[0]):
         _interpolate(xi_m[g], l_e, S, ps, dps)
+        if xi_m[g] == 0.0:
+            # Ψ(0) = 0 identically (Ψ_m = 0), so Tᵀ(Ψ)Ψ' = Ψ'.
+            for i in range(3):
+                kap[g, i] = dps[i]
+            continue
         _cross(ps, dps, S[_CR:_CR + 3])
         _cross(ps, S[_CR:_CR + 3], S[_DR:_DR + 3])
         _dot(ps, ps, S[_X])
