@@ -37,7 +37,8 @@ DEFAULT_PETSC_OPTIONS = {
 # l2 and cp accept any secant λ up to snes_linesearch_maxstep (PETSc's default 1e8), so they
 # lengthen the Newton step as readily as they shorten it. That undoes max_increment and
 # max_gap_change (the PED braid's first tube contact: λ = 20–300 on limited steps, |R| from
-# 0.7 to 700); capped at 1 they may only shorten it. (bt reads maxstep as a length: not set.)
+# 0.74 to 673 in six iterations); capped at 1 they may only shorten it. (bt reads maxstep as a
+# length: not set.)
 SECANT_LINE_SEARCHES = ("l2", "cp")
 
 
@@ -49,6 +50,7 @@ def factorization_options(symmetric):
 
 
 def line_search_options(line_search):
+    """The scene's line search, with the secant searches capped at the (limited) step."""
     opts = {"snes_linesearch_type": line_search}
     if line_search in SECANT_LINE_SEARCHES:
         opts["snes_linesearch_maxstep"] = 1.0

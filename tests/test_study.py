@@ -165,3 +165,12 @@ def test_example_study_reference_is_the_exact_rod_solution_and_validates(tmp_pat
     V.validate(runs, "run", str(tmp_path))
     assert [r.values for r in runs] == [{"beams[0].elements": n}
                                         for n in spec["ladders"]["beams[0].elements"]]
+
+
+@pytest.mark.parametrize("name", sorted(os.listdir(os.path.join(ROOT, "cases", "studies"))))
+def test_every_study_of_the_cases_parses_and_its_runs_validate(tmp_path, name):
+    """What `fdpetsc study` checks before its first run, for every study file we ship."""
+    study = S.parse_study(os.path.join(ROOT, "cases", "studies", name))
+    entries, runs = S.entries_and_runs(study)
+    assert len(runs) >= 2
+    V.validate(runs, "run", str(tmp_path))
