@@ -322,7 +322,7 @@ class Assembler:
     def rebuild_pattern(self):
         """Preallocate the Jacobian with the exact pattern of the Terms' current blocks and
         import their ghosts. The Mat is re-preallocated in place, so SNES and the KSP keep
-        it, also within a Newton solve; PETSc's nonzero state tells the LU factorization to
+        it, also within a Newton solve; PETSc's nonzero state tells the factorization to
         redo its analysis."""
         patterns = [p for t in self.terms for p in t.pattern()]
         indptr, indices = csr_pattern(patterns, self.lo, self.hi, self.comm.tompi4py())

@@ -159,8 +159,8 @@ def load(mpi, out_dir, scene, term_names):
     """The checkpoint tree of ``out_dir`` on every rank (collective: rank 0 reads it).
 
     CheckpointError when there is none, it is unreadable, it was written for a scene that
-    differs in any compared section or with other Terms, or the output files do not reach
-    its step.
+    differs in any compared section but ``solver`` or with other Terms, or the output files
+    do not reach its step. ``changed_sections`` lists the compared sections that differ.
     """
     result = None
     if mpi.Get_rank() == 0:

@@ -138,6 +138,8 @@ def _run_summary(scene, model, problem, stepper, status, checks, message=None, l
            "load_factor": stepper.lam if stepper else 0.0,
            "wall_s": wall, "status": status, "checks": checks,
            "mallocs": problem.assembler.mallocs()}
+    if stepper is not None:
+        out["linear_solver"] = stepper.linear_solver()
     out.update(problem.reports())
     if scene.braid is not None:
         b = scene.braid

@@ -114,24 +114,24 @@ class Problem:
         if scene.loads:
             self.terms.append(loads)
         self.terms += list(extra_terms)
+        self.symmetric_tangent = self._symmetric_tangent()
         self.dirichlet, self.frames = build_dirichlet(model, scene.boundary)
         self.assembler = Assembler(comm, layout, self.terms, self.dirichlet, self.frames, self.timers,
                                    model.kinematics)
         self._full_scatter, self._full = PETSc.Scatter.toZero(self.assembler.U)
 
-    @property
-    def term_names(self):
-        return [t.name for t in self.terms]
-
-    @property
-    def symmetric_tangent(self):
+    def _symmetric_tangent(self):
         """Whether the Jacobian is symmetric, so that LDLᵀ can factor it: every Term says so
         (``symmetric_tangent``; a Term that does not is taken as unsymmetric). The Dirichlet
         rows and columns are eliminated together (``zeroRowsColumns``), which keeps it.
-        Collective: a moment load lives on the rank owning its node, and all ranks must pick
-        the same factorization."""
+        Collective (a moment load lives on the rank owning its node, and all ranks must pick
+        the same factorization): evaluated once, in ``__init__``."""
         local = all(getattr(t, "symmetric_tangent", False) for t in self.terms)
         return bool(global_min(self.comm.tompi4py(), int(local)))
+
+    @property
+    def term_names(self):
+        return [t.name for t in self.terms]
 
     # step protocol used by the LoadStepper ---------------------------------------------------
     def begin_step(self, U, lam):

@@ -30,7 +30,6 @@ from fdpetsc.reductions import global_max
 
 DEFAULT_PETSC_OPTIONS = {
     "snes_type": "newtonls",
-    "snes_linesearch_type": "bt",
     "ksp_type": "preonly",
     "pc_factor_mat_solver_type": "mumps",
 }
@@ -42,17 +41,32 @@ DEFAULT_PETSC_OPTIONS = {
 SECANT_LINE_SEARCHES = ("l2", "cp")
 
 
-def factorization_options(symmetric):
-    """``pc_type``: MUMPS LDLᵀ (symmetric indefinite, SYM = 2) halves the factor's entries
-    and cuts its time by a third to a half for the braids (docs/performance.md); LU when a
-    Term's tangent is not symmetric (a dead moment load)."""
-    return {"pc_type": "cholesky" if symmetric else "lu"}
+def factorization_options(symmetric, solver_type="mumps"):
+    """``pc_type``: MUMPS LDLᵀ (symmetric indefinite, SYM = 2, with pivoting) halves the
+    factor's entries and cuts its time by a third to a half for the braids
+    (docs/performance.md); LU when a Term's tangent is not symmetric (a dead moment load) or
+    the factorization package is not MUMPS (UMFPACK and SuperLU have no Cholesky, PETSc's own
+    does not pivot)."""
+    return {"pc_type": "cholesky" if symmetric and solver_type == "mumps" else "lu"}
 
 
-def line_search_options(line_search):
-    """The scene's line search, with the secant searches capped at the (limited) step."""
-    opts = {"snes_linesearch_type": line_search}
-    if line_search in SECANT_LINE_SEARCHES:
+def solver_options(settings, symmetric):
+    """The options a run puts into the database where the command line did not set them: the
+    defaults, the scene's line search and ``petsc_options``, the factorization for the
+    package and tangent that will be used, and the cap of a secant line search that will run
+    (whichever of the command line, ``petsc_options`` and ``line_search`` chose it)."""
+    user, db = _user_options(), PETSc.Options()
+    scene = dict(settings.petsc_options or {})
+
+    def effective(key, default):
+        return db.getString(key) if key in user else scene.get(key, default)
+
+    opts = {**DEFAULT_PETSC_OPTIONS, "snes_linesearch_type": settings.line_search, **scene}
+    if "pc_type" not in scene:
+        package = effective("pc_factor_mat_solver_type", opts["pc_factor_mat_solver_type"])
+        opts.update(factorization_options(symmetric, package))
+    if (effective("snes_linesearch_type", settings.line_search) in SECANT_LINE_SEARCHES
+            and "snes_linesearch_maxstep" not in user and "snes_linesearch_maxstep" not in scene):
         opts["snes_linesearch_maxstep"] = 1.0
     return opts
 
@@ -83,25 +97,33 @@ class StepRecord:
 
 
 _USER_OPTIONS = None
+_APPLIED = []  # the keys the last LoadStepper put into the database
+
+
+def _user_options():
+    """Options present when the first solver is created came from the command line (or
+    PETSC_OPTIONS): they win over the scene's."""
+    global _USER_OPTIONS
+    if _USER_OPTIONS is None:
+        _USER_OPTIONS = set(PETSc.Options().getAll())
+    return _USER_OPTIONS
 
 
 def _apply_scene_options(options):
-    """Put the scene's PETSc options into the database unless the user gave them.
-
-    Options present when the first solver is created came from the command line (or
-    PETSC_OPTIONS) and win. Returns the names set here so they can be removed after
-    ``setFromOptions``: several runs in one process must not inherit each other's options.
-    """
-    global _USER_OPTIONS
+    """Put ``options`` into the database where the user did not give them, after removing
+    those of the previous LoadStepper: several runs in one process must not inherit each
+    other's options. They stay for the whole run, not only for ``setFromOptions``: MUMPS reads
+    its ``mat_mumps_*`` controls at every analysis (the first factorization and each one after
+    the Jacobian pattern grew)."""
     db = PETSc.Options()
-    if _USER_OPTIONS is None:
-        _USER_OPTIONS = set(db.getAll())
-    applied = []
-    for key, value in {**DEFAULT_PETSC_OPTIONS, **options}.items():
-        if key not in _USER_OPTIONS:
+    for key in _APPLIED:
+        db.delValue(key)
+    _APPLIED.clear()
+    user = _user_options()
+    for key, value in options.items():
+        if key not in user:
             db.setValue(key, "" if value is None else str(value))
-            applied.append(key)
-    return applied
+            _APPLIED.append(key)
 
 
 class LoadStepper:
@@ -115,9 +137,7 @@ class LoadStepper:
         self.log = log if problem.comm.getRank() == 0 else (lambda *a, **k: None)
         self.lam = 0.0
         self._lam_target = 0.0
-        applied = _apply_scene_options({**factorization_options(problem.symmetric_tangent),
-                                        **line_search_options(settings.line_search),
-                                        **dict(settings.petsc_options or {})})
+        _apply_scene_options(solver_options(settings, problem.symmetric_tangent))
         snes = PETSc.SNES().create(comm=problem.comm)
         snes.setFunction(self._residual, self.assembler.F)
         snes.setJacobian(self._jacobian, self.assembler.J)
@@ -134,14 +154,21 @@ class LoadStepper:
             snes.setLineSearchPreCheck(self._limit_increment)
         self.limited_iterations = 0
         snes.setFromOptions()
-        for key in applied:
-            PETSc.Options().delValue(key)
         snes.setConvergenceHistory(length=settings.max_iterations + 1, reset=True)
         self.snes = snes
         self.total_iterations = 0
         self.total_cuts = 0
         self.steps_done = 0
         self.dlam = 1.0 / settings.steps  # the next increment Δλ
+
+    def linear_solver(self):
+        """What factors the Jacobian: KSP and PC types and the factorization package."""
+        ksp = self.snes.getKSP()
+        pc = ksp.getPC()
+        out = {"ksp_type": ksp.getType(), "pc_type": pc.getType()}
+        if pc.getType() in ("lu", "cholesky"):
+            out["package"] = pc.getFactorSolverType()
+        return out
 
     # SNES callbacks -------------------------------------------------------------------------
     def _residual(self, snes, X, F):

@@ -3,10 +3,12 @@
 # Without Slurm the same file runs:  bash slurm/run_case.sbatch cases/X.yaml [run options]
 #   (ranks from FDPETSC_RANKS, default 1; PETSc options may follow, e.g. -snes_monitor).
 #
-# Resources: wires are the unit of distribution, so more ranks than wires idle. MUMPS LU
-# dominates time and memory. Measured on one core (benchmarks/bench_newton.py --contact,
-# /usr/bin/time -v): tensile braid (23k DOFs) 0.27 s per factorization, 0.40 GB peak; PED
-# braid (173k DOFs) 3.1 s per factorization, 1.7 GB peak. 4 GB per rank leaves room for both.
+# Resources: wires are the unit of distribution, so more ranks than wires idle. The MUMPS
+# factorization dominates time and memory. Measured on one core with MUMPS LU
+# (benchmarks/bench_newton.py --contact, /usr/bin/time -v): tensile braid (23k DOFs) 0.27 s
+# per factorization, 0.40 GB peak; PED braid (173k DOFs) 3.1 s per factorization, 1.7 GB
+# peak; the default LDLᵀ needs about 0.6–0.7× the time and half the factor memory. 4 GB per
+# rank leaves room for both.
 #SBATCH --job-name=fdpetsc
 #SBATCH --ntasks=4
 #SBATCH --cpus-per-task=1

@@ -12,7 +12,7 @@
 #   (stdout and stderr of fdpetsc run), out/ and, when the run has ended, exit_status.
 #
 # Resources are those of one point (one array task = one fdpetsc run, slurm/run_case.sbatch):
-# wires are the unit of distribution, so more ranks than wires idle; MUMPS LU dominates time
+# wires are the unit of distribution, so more ranks than wires idle; the MUMPS factorization dominates time
 # and memory (tensile braid, 23k DOFs: 0.40 GB peak; PED braid, 173k DOFs: 1.7 GB peak, one
 # core). 4 GB per rank leaves room for both. Limit concurrent tasks with --array=0-<N-1>%J.
 #SBATCH --job-name=fdpetsc-sweep

@@ -1,6 +1,8 @@
-"""The default factorization: MUMPS LDLᵀ when every Term's tangent is symmetric, LU with a
-dead moment load. The symmetry is checked on the assembled Jacobian at a perturbed state with
-wire–wire contact, tube contact and couplings active, and the LDLᵀ solve against LU."""
+"""The solver's PETSc options: the default factorization (MUMPS LDLᵀ when every Term's
+tangent is symmetric and the package is MUMPS, LU otherwise: the symmetry is checked on the
+assembled Jacobian at a perturbed state with wire–wire contact, tube contact and couplings
+active, and the LDLᵀ solve against LU), the cap of the secant line searches, and scene MUMPS
+controls kept for the whole run."""
 import numpy as np
 import pytest
 
@@ -100,3 +102,65 @@ def test_symmetric_scene_defaults_to_ldlt_unless_the_scene_says_otherwise(tmp_pa
     assert problem.symmetric_tangent
     stepper = LoadStepper(problem, s.solver, log=lambda *a: None)
     assert stepper.snes.getKSP().getPC().getType() == (pc_type or "cholesky")
+
+
+def _settings(tmp_path, line_search="basic", **petsc_options):
+    from fdpetsc.scene import load_scene
+
+    scene = cantilever(4, load=1.0, out=str(tmp_path / "out"), line_search=line_search)
+    if petsc_options:
+        scene["solver"]["petsc_options"] = petsc_options
+    return load_scene(write_scene(tmp_path, scene)).solver
+
+
+@pytest.mark.parametrize("line_search, petsc_options, capped", [
+    ("l2", {}, True),
+    ("cp", {}, True),
+    ("basic", {}, False),
+    ("basic", {"snes_linesearch_type": "l2"}, True),      # the search that runs is l2
+    ("l2", {"snes_linesearch_type": "bt"}, False),        # bt reads maxstep as a length
+    ("l2", {"snes_linesearch_maxstep": "3"}, False),      # the scene's own cap stays
+])
+def test_the_line_search_that_runs_decides_the_cap(tmp_path, line_search, petsc_options, capped):
+    from fdpetsc.solver import solver_options
+
+    opts = solver_options(_settings(tmp_path, line_search, **petsc_options), True)
+    assert (opts.get("snes_linesearch_maxstep") == 1.0) == capped
+
+
+@pytest.mark.parametrize("package, pc_type", [("mumps", "cholesky"), ("umfpack", "lu"),
+                                              ("petsc", "lu")])
+def test_ldlt_only_with_mumps(tmp_path, package, pc_type):
+    from fdpetsc.solver import solver_options
+
+    opts = solver_options(_settings(tmp_path, pc_factor_mat_solver_type=package), True)
+    assert opts["pc_type"] == pc_type
+
+
+def test_scene_mumps_controls_reach_every_factorization(tmp_path):
+    """MUMPS reads ICNTL at each analysis, after setFromOptions: the scene's value must still
+    be in the database then, and a later run in the process must not inherit it."""
+    from fdpetsc.driver import prepare
+    from fdpetsc.solver import LoadStepper
+
+    scene = cantilever(4, load=1.0, steps=2, out=str(tmp_path / "a"))
+    scene["solver"]["petsc_options"] = {"mat_mumps_icntl_14": 55}
+    s, _, problem, _, _ = prepare(write_scene(tmp_path, scene, "a.yaml"))
+    stepper = LoadStepper(problem, s.solver, log=lambda *a: None)
+    stepper.run()
+    assert stepper.snes.getKSP().getPC().getFactorMatrix().getMumpsIcntl(14) == 55
+    s, _, problem, _, _ = prepare(write_scene(tmp_path, cantilever(4, load=1.0, steps=2,
+                                                                   out=str(tmp_path / "b")), "b.yaml"))
+    stepper = LoadStepper(problem, s.solver, log=lambda *a: None)
+    stepper.run()
+    assert stepper.snes.getKSP().getPC().getFactorMatrix().getMumpsIcntl(14) != 55
+
+
+@pytest.mark.parametrize("loads, pc_type", [({"load": 1.0}, "cholesky"), ({"moment": 0.5}, "lu")])
+def test_run_json_names_the_factorization(tmp_path, loads, pc_type):
+    from tests.conftest import read_run, run_inprocess
+
+    path = write_scene(tmp_path, cantilever(4, steps=2, out=str(tmp_path / "out"), **loads))
+    assert run_inprocess("run", path) == 0
+    assert read_run(tmp_path / "out")["linear_solver"] == {
+        "ksp_type": "preonly", "pc_type": pc_type, "package": "mumps"}

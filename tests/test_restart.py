@@ -279,8 +279,9 @@ def _snapshot(out):
 
 def test_restart_may_change_the_solver_settings(tmp_path, capsys):
     """A run that failed (no cut allowed) continues from its checkpoint with other solver
-    settings, keeping its converged steps, and ends where the uninterrupted run ends: the
-    loads are conservative, so the state at λ = 1 does not depend on the λ sequence."""
+    settings, keeping its converged steps, with increments within the new max_step, and ends
+    where the uninterrupted run ends: the elastic equilibrium at λ = 1 does not depend on
+    the λ sequence that reached it."""
     ref = tmp_path / "ref"
     assert run_inprocess("run", write_scene(tmp_path, cantilever(), "ref.yaml"), ref) == 0
     failing = cantilever()
@@ -291,10 +292,14 @@ def test_restart_may_change_the_solver_settings(tmp_path, capsys):
     assert run["status"] == "failed" and run["last_converged_step"] >= 2
     kept = read_monitors(out)
     capsys.readouterr()
-    assert _restart_inprocess(write_scene(tmp_path, cantilever(), "fixed.yaml"), out) == 0
+    fixed = cantilever()
+    fixed["solver"].update(steps=20, max_step=0.05)  # below the checkpoint's next Δλ (≥ 1/8)
+    assert _restart_inprocess(write_scene(tmp_path, fixed, "fixed.yaml"), out) == 0
     assert "solver settings differ" in capsys.readouterr().out
     rows, ref_rows = read_monitors(out), read_monitors(ref)
     assert rows[:len(kept)] == kept
+    lam = [r["load_factor"] for r in rows[len(kept) - 1:]]
+    assert max(np.diff(lam)) <= 0.05 + 1e-12
     assert read_run(out)["status"] == "converged" and rows[-1]["load_factor"] == 1.0
     for key in ("tip.x", "tip.y", "tip.z", "rot.z"):
         assert rows[-1][key] == pytest.approx(ref_rows[-1][key], rel=1e-7, abs=1e-9)

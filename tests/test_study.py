@@ -167,10 +167,12 @@ def test_example_study_reference_is_the_exact_rod_solution_and_validates(tmp_pat
                                         for n in spec["ladders"]["beams[0].elements"]]
 
 
-@pytest.mark.parametrize("name", sorted(os.listdir(os.path.join(ROOT, "cases", "studies"))))
+@pytest.mark.parametrize("name", sorted(n for n in os.listdir(os.path.join(ROOT, "cases", "studies"))
+                                         if n.endswith(".yaml")))
 def test_every_study_of_the_cases_parses_and_its_runs_validate(tmp_path, name):
     """What `fdpetsc study` checks before its first run, for every study file we ship."""
     study = S.parse_study(os.path.join(ROOT, "cases", "studies", name))
     entries, runs = S.entries_and_runs(study)
     assert len(runs) >= 2
-    V.validate(runs, "run", str(tmp_path))
+    scenes = V.validate(runs, "run", str(tmp_path))
+    V.check_qois(runs, scenes, [study.qoi], "run")

@@ -61,14 +61,14 @@ def deformed_state(xt_ref, qn_ref, rng, psi_scale):
     return xt, qn, psi
 
 
-def evaluate(xt, psi, qn, le, g0, k0):
+def evaluate(xt, psi, qn, le, g0, k0, rules=RULES):
     f, K = element.internal_force_and_tangent(xt[None], psi[None], qn[None], np.array([le]),
-                                              g0, k0, CF, CM, RULES)
+                                              g0, k0, CF, CM, rules)
     return f[0], K[0]
 
 
-def pi(xt, psi, qn, le, g0, k0):
-    return element.energy(xt[None], psi[None], qn[None], np.array([le]), g0, k0, CF, CM, RULES)[0]
+def pi(xt, psi, qn, le, g0, k0, rules=RULES):
+    return element.energy(xt[None], psi[None], qn[None], np.array([le]), g0, k0, CF, CM, rules)[0]
 
 
 def split(q):
@@ -76,16 +76,23 @@ def split(q):
 
 
 CASES = [("helix", 0.0), ("helix", 2.5), ("helix", 1.0), ("straight", 0.0), ("straight", 2.5)]
+# The default rule's points ξ = −1, 0, 1 take the nodal triads directly (and Ψ' at ξ = 0);
+# Gauss 4 has no such point, Lobatto 5 both kinds.
+RULE_SETS = {"default": RULES,
+             "gauss4": element.GaussRules(n_force=4, kind_force="gauss", n_moment=4),
+             "lobatto5": element.GaussRules(n_force=5, kind_force="lobatto", n_moment=2)}
+STATES = [(g, p, r) for g, p in CASES for r in RULE_SETS]
 
 
-@pytest.fixture(params=CASES, ids=[f"{g}-psi{p}" for g, p in CASES])
+@pytest.fixture(params=STATES, ids=[f"{g}-psi{p}-{r}" for g, p, r in STATES])
 def state(request):
-    geom, psi_scale = request.param
-    rng = np.random.default_rng(hash(request.param) % 2**32)
+    geom, psi_scale, rules = request.param
+    rules = RULE_SETS[rules]
+    rng = np.random.default_rng(hash(request.param[:2]) % 2**32)
     xt_ref, qn_ref, le = helix_element() if geom == "helix" else straight_element()
-    g0, k0 = element.reference_strains(xt_ref[None], qn_ref[None], np.array([le]), RULES)
+    g0, k0 = element.reference_strains(xt_ref[None], qn_ref[None], np.array([le]), rules)
     xt, qn, psi = deformed_state(xt_ref, qn_ref, rng, psi_scale)
-    return xt, psi, qn, le, g0, k0
+    return xt, psi, qn, le, g0, k0, rules
 
 
 def t_matrix(p):
@@ -125,8 +132,8 @@ def test_log_factor_limits():
 
 
 def test_force_is_gradient_of_energy(state):
-    xt, psi, qn, le, g0, k0 = state
-    f, _ = evaluate(xt, psi, qn, le, g0, k0)
+    xt, psi, qn, le, g0, k0, rules = state
+    f, _ = evaluate(xt, psi, qn, le, g0, k0, rules)
     q = np.zeros(21)
     q[CENTERLINE_DOFS] = xt
     q[ROT] = psi
@@ -135,13 +142,14 @@ def test_force_is_gradient_of_energy(state):
     for i in range(21):
         dq = np.zeros(21)
         dq[i] = h
-        fd[i] = (pi(*split(q + dq), qn, le, g0, k0) - pi(*split(q - dq), qn, le, g0, k0)) / (2 * h)
+        fd[i] = (pi(*split(q + dq), qn, le, g0, k0, rules)
+                 - pi(*split(q - dq), qn, le, g0, k0, rules)) / (2 * h)
     assert rel(f, fd) < 1e-6
 
 
 def test_tangent_is_jacobian_of_force(state):
-    xt, psi, qn, le, g0, k0 = state
-    _, K = evaluate(xt, psi, qn, le, g0, k0)
+    xt, psi, qn, le, g0, k0, rules = state
+    _, K = evaluate(xt, psi, qn, le, g0, k0, rules)
     q = np.zeros(21)
     q[CENTERLINE_DOFS] = xt
     q[ROT] = psi
@@ -150,8 +158,8 @@ def test_tangent_is_jacobian_of_force(state):
     for i in range(21):
         dq = np.zeros(21)
         dq[i] = h
-        fp, _ = evaluate(*split(q + dq), qn, le, g0, k0)
-        fm, _ = evaluate(*split(q - dq), qn, le, g0, k0)
+        fp, _ = evaluate(*split(q + dq), qn, le, g0, k0, rules)
+        fm, _ = evaluate(*split(q - dq), qn, le, g0, k0, rules)
         fd[:, i] = (fp - fm) / (2 * h)
     assert rel(K, fd) < 1e-6
     assert np.abs(K - K.T).max() <= 1e-13 * np.abs(K).max()
@@ -159,8 +167,8 @@ def test_tangent_is_jacobian_of_force(state):
 
 def test_strains_match_scipy_rotations(state):
     """Γ and K recomputed with scipy's exp/log and the formulas of the docstring."""
-    xt, psi, qn, le, g0, k0 = state
-    gam, kap = element.strains(xt[None], psi[None], qn[None], np.array([le]), g0, k0, RULES)
+    xt, psi, qn, le, g0, k0, rules = state
+    gam, kap = element.strains(xt[None], psi[None], qn[None], np.array([le]), g0, k0, rules)
     lam = [Rotation.from_rotvec(psi[3 * k:3 * k + 3]) * rot_of(qn[k]) for k in range(3)]
     lam_r = lam[2]
     big_psi = [(lam_r.inv() * lam[k]).as_rotvec() for k in range(2)]
@@ -169,7 +177,7 @@ def test_strains_match_scipy_rotations(state):
         la, lb = 0.5 * xi * (xi - 1), 0.5 * xi * (xi + 1)
         return la * big_psi[0] + lb * big_psi[1], ((xi - 0.5) * big_psi[0] + (xi + 0.5) * big_psi[1]) * 2 / le
 
-    for g, xi in enumerate(RULES.xi_force):
+    for g, xi in enumerate(rules.xi_force):
         p, _ = psi_of(xi)
         n1 = 0.25 * (-3 + 3 * xi**2)
         n2 = 0.25 * (-1 - 2 * xi + 3 * xi**2) * le / 2
@@ -177,7 +185,7 @@ def test_strains_match_scipy_rotations(state):
               + 0.25 * (-1 + 2 * xi + 3 * xi**2) * le / 2 * xt[9:12]) * 2 / le
         lam_g = (lam_r * Rotation.from_rotvec(p)).as_matrix()
         assert np.allclose(gam[0, g], lam_g.T @ rp - g0[0, g], rtol=0, atol=1e-12)
-    for g, xi in enumerate(RULES.xi_moment):
+    for g, xi in enumerate(rules.xi_moment):
         p, dp = psi_of(xi)
         assert np.allclose(kap[0, g], t_matrix(p).T @ dp - k0[0, g], rtol=0, atol=1e-12)
 
@@ -193,13 +201,13 @@ def test_reference_is_stress_free():
 def test_objectivity(state):
     """Rigid rotation R: x, t → R x, R t; Λ → R Λ, i.e. Λ_n → R Λ_n and ψ → R ψ
     (R exp(ψ) Λ_n = exp(Rψ) R Λ_n)."""
-    xt, psi, qn, le, g0, k0 = state
+    xt, psi, qn, le, g0, k0, rules = state
     R = Rotation.from_rotvec([1.9, -2.2, 0.7])
     Rm = R.as_matrix()
     xt_r = (xt.reshape(4, 3) @ Rm.T).ravel()
     psi_r = (psi.reshape(3, 3) @ Rm.T).ravel()
     qn_r = np.array([quat_wxyz(R * rot_of(q)) for q in qn])
-    args = (np.array([le]), g0, k0, RULES)
+    args = (np.array([le]), g0, k0, rules)
     s = element.strains(xt[None], psi[None], qn[None], *args)
     s_r = element.strains(xt_r[None], psi_r[None], qn_r[None], *args)
     for a, b in zip(s, s_r):
