@@ -30,7 +30,7 @@ import numpy as np
 import common
 from common import PETSc, timed
 
-from fdpetsc.solver import factorization_options
+from fdpetsc.solver import factorization
 
 REPEAT = {"tensile": 7, "ped": 3, "2x32": 2}
 ORDERINGS = {0: "AMD", 2: "AMF", 3: "SCOTCH", 4: "PORD", 5: "METIS", 6: "QAMD"}
@@ -161,7 +161,7 @@ def measure(name, contact=False, full_pattern=False, option_sets=(), repeat=None
                     "factor_cpu": fac["cpu"], "solve_s": sol["wall"], "solve_cpu": sol["cpu"],
                     **solver.info()}
 
-        pc_type = factorization_options(problem.symmetric_tangent)["pc_type"]
+        pc_type = factorization(problem.symmetric_tangent)
         out["pc_type"] = pc_type
         solver = LinearSolver(J, pc_type)
         out.update(linear_figures(solver))

@@ -41,13 +41,13 @@ DEFAULT_PETSC_OPTIONS = {
 SECANT_LINE_SEARCHES = ("l2", "cp")
 
 
-def factorization_options(symmetric, solver_type="mumps"):
-    """``pc_type``: MUMPS LDLᵀ (symmetric indefinite, SYM = 2, with pivoting) halves the
+def factorization(symmetric, solver_type="mumps"):
+    """The ``pc_type``: MUMPS LDLᵀ (symmetric indefinite, SYM = 2, with pivoting) halves the
     factor's entries and cuts its time by a third to a half for the braids
     (docs/performance.md); LU when a Term's tangent is not symmetric (a dead moment load) or
     the factorization package is not MUMPS (UMFPACK and SuperLU have no Cholesky, PETSc's own
     does not pivot)."""
-    return {"pc_type": "cholesky" if symmetric and solver_type == "mumps" else "lu"}
+    return "cholesky" if symmetric and solver_type == "mumps" else "lu"
 
 
 def solver_options(settings, symmetric):
@@ -64,7 +64,7 @@ def solver_options(settings, symmetric):
     opts = {**DEFAULT_PETSC_OPTIONS, "snes_linesearch_type": settings.line_search, **scene}
     if "pc_type" not in scene:
         package = effective("pc_factor_mat_solver_type", opts["pc_factor_mat_solver_type"])
-        opts.update(factorization_options(symmetric, package))
+        opts["pc_type"] = factorization(symmetric, package)
     if (effective("snes_linesearch_type", settings.line_search) in SECANT_LINE_SEARCHES
             and "snes_linesearch_maxstep" not in user and "snes_linesearch_maxstep" not in scene):
         opts["snes_linesearch_maxstep"] = 1.0
@@ -144,7 +144,8 @@ class LoadStepper:
         snes.setTolerances(rtol=settings.rtol, atol=settings.atol, stol=settings.stol,
                            max_it=settings.max_iterations)
         snes.setConvergenceTest(self._converged)
-        if settings.max_increment is not None or settings.max_gap_change is not None:
+        self._limited = settings.max_increment is not None or settings.max_gap_change is not None
+        if self._limited:
             kin = problem.model.kinematics
             lo, hi = self.assembler.lo, self.assembler.hi
             pos = kin.pos_dofs.ravel()
@@ -259,7 +260,7 @@ class LoadStepper:
     def _solve_increment(self, U, U_n, target):
         """Tangent predictor from U_n, then SNES; returns (reason, iterations, |R| history)."""
         self.assembler.tangent_predictor(U_n, target, self.snes.getKSP(), self._dU)
-        if self.s.max_increment is not None or self.s.max_gap_change is not None:
+        if self._limited:
             self._limit_predictor(U_n, self._dU)
         U.axpy(1.0, self._dU)
         self.assembler.impose_dirichlet(U, target)
