@@ -77,6 +77,10 @@ def _summary_lines(scene, model, problem, checks):
              f"nodes      {lay.n_nodes}",
              f"dofs       {lay.n_dofs}",
              f"terms      {', '.join(problem.term_names)}"]
+    st = scene.solver.stabilization
+    if st is not None:
+        lines.append(f"stabilized viscous, damping c = {st.damping:g} N/mm² per load step; "
+                     f"at λ = 1 at most {st.relaxation_steps} relaxation steps (docs/solver.md)")
     for r in range(lay.rank_dof_range.size - 1):
         wires = np.nonzero(lay.wire_rank == r)[0]
         if wires.size == 0:

@@ -114,8 +114,15 @@ class Problem:
         if scene.loads:
             self.terms.append(loads)
         self.terms += list(extra_terms)
+        # The viscous stabilization belongs to how the scene is solved, not to what is solved:
+        # a restart may switch it on or off (``solver`` may change), so it is no Term of the
+        # checkpoint (its figures are the LoadStepper's).
+        self.stabilization = next((t for t in self.terms if t.name == "viscous stabilization"), None)
+        self._state_terms = [t for t in self.terms if t is not self.stabilization]
         self.symmetric_tangent = self._symmetric_tangent()
         self.dirichlet, self.frames = build_dirichlet(model, scene.boundary)
+        if self.stabilization is not None:
+            self.stabilization.exclude(self.dirichlet.dofs)
         self.assembler = Assembler(comm, layout, self.terms, self.dirichlet, self.frames, self.timers,
                                    model.kinematics)
         self._full_scatter, self._full = PETSc.Scatter.toZero(self.assembler.U)
@@ -131,7 +138,8 @@ class Problem:
 
     @property
     def term_names(self):
-        return [t.name for t in self.terms]
+        """The Terms of the scene's physics (those a checkpoint holds)."""
+        return [t.name for t in self._state_terms]
 
     # step protocol used by the LoadStepper ---------------------------------------------------
     def begin_step(self, U, lam):
@@ -315,7 +323,7 @@ class Problem:
         Term's arrays are its rows on each rank, concatenated in rank order (so they must
         carry what identifies them, e.g. pair keys); its other values are rank 0's."""
         U = self.gather(self.assembler.U)
-        parts = [self.comm.tompi4py().gather(t.checkpoint()) for t in self.terms]
+        parts = [self.comm.tompi4py().gather(t.checkpoint()) for t in self._state_terms]
         if self.rank != 0:
             return None
         terms = {f"{i:02d}": {k: np.concatenate([p[k] for p in ranks]) if isinstance(v, np.ndarray)
@@ -333,7 +341,7 @@ class Problem:
         asm.U.setArray(state["U"][asm.lo:asm.hi])
         self.model.kinematics.Qn[:] = state["Qn"]
         self.lam = state["lam"]
-        for i, t in enumerate(self.terms):
+        for i, t in enumerate(self._state_terms):
             t.restore(state["terms"][f"{i:02d}"])
         asm.rebuild_pattern()
         asm.invalidate()

@@ -270,6 +270,76 @@ class LoadStepper:
         history = [float(v) for v in self.snes.getConvergenceHistory()[0]]
         return self.snes.getConvergedReason(), self.snes.getIterationNumber(), history
 
+    def _solve_step(self, U, U_n, target, step):
+        """Solve the increment from U_n, again from the start when contact pairs appeared that
+        its search had not seen; (reason, iterations, |R| history, finite, why the converged
+        state is inadmissible or '')."""
+        for attempt in range(MAX_RESOLVES + 1):
+            reason, its, history = self._solve_increment(U, U_n, target)
+            finite = all(math.isfinite(v) for v in history)
+            self.total_iterations += its
+            if not (reason > 0 and finite) or attempt == MAX_RESOLVES:
+                break
+            if self.problem.verify_step(U):
+                break
+            self.log(f"step {step + 1:4d}  λ = {target:.6f}  new contact pairs at the "
+                     "converged state: solving the step again with them")
+            U_n.copy(U)
+            if self.problem.begin_retry(U):
+                self._use_new_jacobian()
+        converged = reason > 0 and finite
+        inadmissible = self.problem.inadmissible() if converged else ""
+        return reason, its, history, finite, inadmissible
+
+    def _relax(self, U, U_n, target, step):
+        """Remove the viscous stabilization from the converged state at λ = 1: repeat the step
+        from it with the damping scaled by ``RELAXATION_FACTOR`` until the stabilization force
+        c M ΔU of the last repeat passes the convergence test (max(atol, rtol · force scale)),
+        at most ``relaxation_steps`` repeats. A repeat that does not converge is undone and
+        tried again with the square root of its factor (a gentler reduction); the state kept
+        is the last converged one, whose stabilization force is logged. Returns (iterations,
+        |R| history) of the repeats."""
+        from fdpetsc.stabilization import RELAXATION_FACTOR
+
+        stab = self.problem.stabilization
+        its_all, history_all = 0, []
+        factor = RELAXATION_FACTOR
+        force = stab.force()
+        tol = max(self.s.atol, self.s.rtol * self.assembler.force_scale)
+        for k in range(self.s.stabilization.relaxation_steps):
+            if force <= tol:
+                break
+            U.copy(U_n)  # the state to fall back on
+            saved = stab.rebase(self.assembler.view(U), factor)
+            self.assembler.invalidate()
+            reason, its, history, finite, inadmissible = self._solve_step(U, U_n, target, step)
+            its_all += its
+            if not (reason > 0 and finite) or inadmissible:
+                U_n.copy(U)
+                stab.restore_base(saved)
+                self.problem.begin_retry(U)
+                self.assembler.residual(U, self.assembler.F, target)
+                self.log(f"step {step + 1:4d}  λ = {target:.6f}  relaxation {k + 1} (damping × "
+                         f"{factor:.3g}) did not converge: back to the state with "
+                         f"stabilization force {force:.3e}")
+                factor = math.sqrt(factor)
+                continue
+            history_all += history
+            new = stab.force()
+            tol = max(self.s.atol, self.s.rtol * self.assembler.force_scale)
+            self.log(f"step {step + 1:4d}  λ = {target:.6f}  relaxation {k + 1}: damping "
+                     f"{stab.damping * stab.scale:.3e}, {its} iterations, stabilization force "
+                     f"{force:.3e} → {new:.3e}")
+            force = new
+        if force > tol:
+            self.log(f"step {step + 1:4d}  λ = {target:.6f}  warning: the stabilization force "
+                     f"{force:.3e} is above the convergence test's {tol:.3e} after "
+                     f"{self.s.stabilization.relaxation_steps} relaxation steps: the final state "
+                     "is not a static equilibrium to the solver's tolerance "
+                     "(solver.stabilization.relaxation_steps, docs/solver.md)")
+        stab.end_relaxation()
+        return its_all, history_all
+
     # stepping ---------------------------------------------------------------------------------
     def run(self):
         s = self.s
@@ -289,23 +359,12 @@ class LoadStepper:
             if self.problem.begin_step(U, target):
                 self._use_new_jacobian()
             t0 = time.perf_counter()
-            for attempt in range(MAX_RESOLVES + 1):
-                reason, its, history = self._solve_increment(U, U_n, target)
-                finite = all(math.isfinite(v) for v in history)
-                self.total_iterations += its
-                if not (reason > 0 and finite) or attempt == MAX_RESOLVES:
-                    break
-                if self.problem.verify_step(U):
-                    break
-                # A contact appeared that the step's search had not seen: solve it again
-                # from the start with the new pairs.
-                self.log(f"step {step + 1:4d}  λ = {target:.6f}  new contact pairs at the "
-                         "converged state: solving the step again with them")
-                U_n.copy(U)
-                if self.problem.begin_retry(U):
-                    self._use_new_jacobian()
+            reason, its, history, finite, inadmissible = self._solve_step(U, U_n, target, step)
             converged = reason > 0 and finite
-            inadmissible = self.problem.inadmissible() if converged else ""
+            if converged and not inadmissible and target == 1.0 and self.problem.stabilization:
+                relax_its, relax_history = self._relax(U, U_n, target, step)
+                its += relax_its
+                history += relax_history
             if converged and not inadmissible:
                 dlam_prev = target - self.lam
                 self.problem.accept_step(U)
@@ -365,10 +424,17 @@ class LoadStepper:
     # restart ----------------------------------------------------------------------------------
     def checkpoint(self):
         """The controller's state after a converged step (consecutive cuts are 0 there)."""
-        return {"lam": self.lam, "dlam": self.dlam, "steps_done": self.steps_done,
-                "total_cuts": self.total_cuts, "total_iterations": self.total_iterations,
-                "limited_iterations": self.limited_iterations}
+        out = {"lam": self.lam, "dlam": self.dlam, "steps_done": self.steps_done,
+               "total_cuts": self.total_cuts, "total_iterations": self.total_iterations,
+               "limited_iterations": self.limited_iterations}
+        if self.problem.stabilization is not None:
+            out["stabilization"] = self.problem.stabilization.checkpoint()
+        return out
 
     def restore(self, state):
-        for key in self.checkpoint():
+        for key in ("lam", "dlam", "steps_done", "total_cuts", "total_iterations",
+                    "limited_iterations"):
             setattr(self, key, state[key])
+        # A run restarted with stabilization switched on starts its figures afresh.
+        if self.problem.stabilization is not None and "stabilization" in state:
+            self.problem.stabilization.restore(state["stabilization"])

@@ -34,9 +34,11 @@
 #   `basic`: `l2`, capped at λ = 1, needed the same steps and iterations on the coarse variant
 #   (190 steps, 1522 against 1534 iterations) at two residual evaluations per iteration
 #   (233 s against 145 s on 2 ranks).
-# - Status: this case does not run to λ = 1 yet: the increment in which the tube first touches
-#   the braid (λ ≈ 0.035) does not converge in 30 iterations; the residual falls by a few per
-#   cent per iteration (docs/validation.md).
+# - Stabilization (docs/solver.md): the increment in which the tube first touches the braid
+#   (λ ≈ 0.035) did not converge without it in 30 iterations (the residual fell by a few per
+#   cent per iteration); with the viscous stabilization c = 1 N/mm² it converges in 5–30
+#   iterations at Δλ up to 1e-2. The stabilized intermediate states carry a drag c M ΔU;
+#   relaxation steps at λ = 1 remove it before the MCR is evaluated.
 # Variants of the braiding angle (the paper's ±4°): stepwise_133.6.yaml, stepwise_141.6.yaml.
 title: stepwise compression (PED, braiding angle 137.6°)
 braid:
@@ -83,9 +85,11 @@ solver:
   steps: 200
   max_step: 0.01
   max_iterations: 30
+  easy_iterations: 10
   max_increment: 0.05
   max_gap_change: 0.003
   line_search: basic
+  stabilization: {damping: 1.0}
 output:
   dir: ../../out/stepwise
   every: 5

@@ -75,6 +75,8 @@ DEFAULTS = {
     "solver.atol": 1.0e-10,
     "solver.stol": 1.0e-12,
     "solver.line_search": "basic",
+    "solver.stabilization": None,
+    "solver.stabilization.relaxation_steps": 8,
     "solver.petsc_options": {"ksp_type": "preonly", "pc_factor_mat_solver_type": "mumps"},
     "output.dir": "= out/<scene file stem> (stem 'scene' for a dict)",
     "output.every": 1,
@@ -434,6 +436,12 @@ class PositionalCoupling:
 
 
 @_frozen
+class Stabilization:
+    damping: float           # c, N/mm² per load step (fdpetsc/stabilization.py)
+    relaxation_steps: int    # repeats of the step at λ = 1 with c / 10 each
+
+
+@_frozen
 class Solver:
     steps: int
     min_step: float
@@ -450,6 +458,7 @@ class Solver:
     petsc_options: FrozenMap      # option name without '-' → string value or None (flag)
     max_increment: Optional[float] = None  # mm per Newton iteration (None: unlimited)
     max_gap_change: Optional[float] = None  # mm of contact gap per Newton iteration (None: unlimited)
+    stabilization: Optional[Stabilization] = None  # None: no viscous stabilization
 
 
 @_frozen
@@ -1013,7 +1022,7 @@ def _parse_solver(v, p):
     D = "solver."
     keys(v, p, ("steps", "min_step", "max_step", "cut_factor", "max_cuts", "grow_factor",
                 "easy_iterations", "max_iterations", "rtol", "atol", "stol", "line_search",
-                "max_increment", "max_gap_change", "petsc_options"))
+                "max_increment", "max_gap_change", "stabilization", "petsc_options"))
 
     def g(k):
         return _opt(v, k, D + k)
@@ -1059,7 +1068,18 @@ def _parse_solver(v, p):
                        if "max_increment" in v else None),
         max_gap_change=(number(v["max_gap_change"], join(p, "max_gap_change"), gt=0)
                         if "max_gap_change" in v else None),
+        stabilization=(_parse_stabilization(v["stabilization"], join(p, "stabilization"))
+                       if "stabilization" in v else None),
         petsc_options=FrozenMap(opts))
+
+
+def _parse_stabilization(v, p):
+    mapping(v, p)
+    keys(v, p, ("damping", "relaxation_steps"), required=("damping",))
+    return Stabilization(
+        damping=number(v["damping"], join(p, "damping"), gt=0),
+        relaxation_steps=integer(_opt(v, "relaxation_steps", "solver.stabilization.relaxation_steps"),
+                                 join(p, "relaxation_steps"), ge=0))
 
 
 def _parse_output(v, p, sets, base_dir, stem, has_contact):

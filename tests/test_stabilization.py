@@ -1,0 +1,131 @@
+"""Viscous stabilization (fdpetsc/stabilization.py): its lumped mass against the HRZ lumping of
+the consistent cubic-Hermite mass, relaxation at λ = 1 back to the static solution (elastica
+cantilever), and a mechanism (a hinged pendulum) that Newton cannot start without it."""
+import math
+
+import numpy as np
+import pytest
+
+from fdpetsc.layout import build_layout
+from fdpetsc.stabilization import lumped_weights
+from tests.beam.test_mechanics import E, L, R, cantilever, tip_after_run
+from tests.conftest import read_monitors, read_run, run_inprocess, write_scene
+from tests.references.elastica import cantilever_tip_load
+
+
+def hermite_basis(xi, l):
+    """Cubic Hermite centerline basis on [−1, 1] for [x_a, t_a, x_b, t_b], t = dx/ds."""
+    return np.array([(1 - xi) ** 2 * (2 + xi) / 4, l / 2 * (1 - xi) ** 2 * (1 + xi) / 4,
+                     (1 + xi) ** 2 * (2 - xi) / 4, l / 2 * (1 + xi) ** 2 * (xi - 1) / 4])
+
+
+def test_lumped_mass_is_the_hrz_lumping_of_the_consistent_hermite_mass():
+    l, r_w = 0.7, 0.05
+    xi, w = np.polynomial.legendre.leggauss(6)
+    M = sum(wq * l / 2 * np.outer(hermite_basis(x, l), hermite_basis(x, l)) for x, wq in zip(xi, w))
+    # HRZ: the diagonal, scaled so that the translational entries sum to the element's mass.
+    hrz = np.diag(M) * l / (M[0, 0] + M[2, 2])
+    layout = build_layout([1], 1)
+    pos, tan, rot = lumped_weights(layout, np.array([l]), np.array([r_w]))
+    ends = layout.elements[0, :2]
+    assert pos[ends] == pytest.approx(hrz[[0, 2]], rel=1e-13)
+    assert tan[ends] == pytest.approx(hrz[[1, 3]], rel=1e-13)
+    assert pos[layout.elements[0, 2]] == tan[layout.elements[0, 2]] == 0.0
+    # Rotations: r_w²/2 per unit length (polar radius of gyration), Simpson over the 3 nodes.
+    assert rot[layout.elements[0]] == pytest.approx(r_w**2 / 2 * l * np.array([1, 1, 4]) / 6,
+                                                    rel=1e-13)
+
+
+def test_lumped_mass_of_a_wire_sums_to_its_length():
+    layout = build_layout([5, 3], 1)
+    l_e = np.linspace(0.1, 0.8, 8)
+    pos, _, rot = lumped_weights(layout, l_e, np.array([0.02, 0.03]))
+    for w, (radius, length) in enumerate([(0.02, l_e[:5].sum()), (0.03, l_e[5:].sum())]):
+        nodes = np.arange(layout.node_offset[w], layout.node_offset[w + 1])
+        assert pos[nodes].sum() == pytest.approx(length, rel=1e-13)
+        assert rot[nodes].sum() == pytest.approx(radius**2 / 2 * length, rel=1e-13)
+
+
+def stabilized_cantilever(out, damping, relaxation_steps=None):
+    scene = cantilever(16, load=5.0, steps=4, out=out)
+    stab = {"damping": damping}
+    if relaxation_steps is not None:
+        stab["relaxation_steps"] = relaxation_steps
+    scene["solver"]["stabilization"] = stab
+    return scene
+
+
+def test_relaxation_at_the_end_recovers_the_static_cantilever(tmp_path):
+    """c = 1 N/mm² drags the tip back by ≈ 0.25 % of its deflection (c M ΔU against the 5 N
+    tip load); the relaxation steps at λ = 1 remove it down to the convergence test, to the
+    state of the unstabilized run."""
+    ref = cantilever_tip_load(5.0)
+    for d in ("plain", "held", "relaxed"):
+        (tmp_path / d).mkdir()
+    plain, _ = tip_after_run(tmp_path / "plain", cantilever(16, load=5.0, steps=4))
+    held, held_run = tip_after_run(tmp_path / "held", stabilized_cantilever("out", 1.0, 0))
+    rows, run = tip_after_run(tmp_path / "relaxed", stabilized_cantilever("out", 1.0))
+    held_error = abs(-held[-1]["tip.y"] - ref.deflection) / ref.deflection
+    error = abs(-rows[-1]["tip.y"] - ref.deflection) / ref.deflection
+    assert held_error > 2e-3  # the stabilization changed the unrelaxed state measurably
+    assert error < 1e-3  # the unstabilized solver's tolerance (test_mechanics)
+    assert rows[-1]["tip.y"] == pytest.approx(plain[-1]["tip.y"], rel=1e-8)
+    assert held_run["stabilization"]["relaxation_steps"] == 0
+    st = run["stabilization"]
+    assert st["damping"] == 1.0 and 1 <= st["relaxation_steps"] <= 8
+    # The last stabilization force passes the convergence test: rtol × (|reaction| + |load|).
+    assert st["last_force"] <= 1e-8 * 2 * 5.0
+    assert held_run["stabilization"]["last_force"] > 1e-3
+    assert rows[-1]["root.y"] == pytest.approx(5.0, rel=1e-8)  # equilibrium after relaxation
+    assert run["terms"] == ["beam elasticity", "nodal loads"]  # no Term of the physics
+
+
+def pendulum(out, stabilization=None):
+    """A bar hinged about z at its root (positions and the x, y rotations held), a dead tip
+    force −F e_y: a mechanism in its straight reference, where nothing resists the swing."""
+    solver = {"steps": 10, "max_cuts": 4}
+    if stabilization is not None:
+        solver["stabilization"] = stabilization
+    return {
+        "beams": [{"name": "bar", "curve": {"type": "line", "start": [0, 0, 0], "end": [L, 0, 0]},
+                   "elements": 8, "section": {"radius": R}, "material": {"E": E, "nu": 0.0}}],
+        "node_sets": {"root": {"beam": "bar", "at": "start"}, "tip": {"beam": "bar", "at": "end"}},
+        "boundary": [{"set": "root", "fix": ["x", "y", "z", "rx", "ry"]}],
+        "loads": [{"set": "tip", "force": [0.0, -1.0, 0.0]}],
+        "solver": solver,
+        "output": {"dir": out, "vtu": False,
+                   "monitors": [{"name": "tip", "set": "tip", "quantity": "position"}]},
+    }
+
+
+def test_hinged_pendulum_swings_down_only_with_stabilization(tmp_path):
+    """Hanging straight down is the only equilibrium: the tip at (0, −L (1 + F/EA)) (Γ₁ = F/EA
+    of a bar in tension). Without stabilization the first tangent is singular in the swing and
+    the run stops cleanly; with it the bar swings down over the load steps and relaxes there."""
+    free = write_scene(tmp_path, pendulum("free"), "free.yaml")
+    assert run_inprocess("run", free) == 1
+    assert read_run(tmp_path / "free")["status"] == "failed"
+    path = write_scene(tmp_path, pendulum("stab", {"damping": 0.1}), "stab.yaml")
+    assert run_inprocess("run", path) == 0
+    tip = read_monitors(tmp_path / "stab")[-1]
+    EA = E * math.pi * R**2
+    assert tip["tip.x"] == pytest.approx(0.0, abs=1e-7)
+    assert tip["tip.y"] == pytest.approx(-L * (1 + 1.0 / EA), rel=1e-9)
+    run = read_run(tmp_path / "stab")
+    assert run["stabilization"]["relaxation_steps"] >= 1
+
+
+def test_nodes_with_dirichlet_conditions_are_not_damped(tmp_path):
+    """A damped support would add c M ΔŪ to its reaction (the tensile force)."""
+    from fdpetsc.driver import _prepare_or_report
+
+    path = write_scene(tmp_path, pendulum("out", {"damping": 0.1}))
+    _, model, problem, _, _ = _prepare_or_report(path, None)
+    stab = problem.stabilization
+    lay = model.layout
+    root = model.node_sets["root"]
+    assert not np.isin(stab.dofs, problem.dirichlet.dofs).any()
+    assert not np.isin(stab.dofs, lay.position_dofs(root[lay.is_end[root]])).any()
+    # The triples without a constrained DOF stay: positions of the 8 other end nodes, all 9
+    # tangents (the root's is free), rotations of the 8 other end and the 8 middle nodes.
+    assert stab.dofs.shape == (8 + 9 + 16, 3)
