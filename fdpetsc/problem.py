@@ -117,7 +117,10 @@ class Problem:
         # The viscous stabilization belongs to how the scene is solved, not to what is solved:
         # a restart may switch it on or off (``solver`` may change), so it is no Term of the
         # checkpoint (its figures are the LoadStepper's).
-        self.stabilization = next((t for t in self.terms if t.name == "viscous stabilization"), None)
+        from fdpetsc.stabilization import ViscousStabilization
+
+        self.stabilization = next((t for t in self.terms if isinstance(t, ViscousStabilization)),
+                                  None)
         self._state_terms = [t for t in self.terms if t is not self.stabilization]
         self.symmetric_tangent = self._symmetric_tangent()
         self.dirichlet, self.frames = build_dirichlet(model, scene.boundary)
@@ -210,6 +213,11 @@ class Problem:
         for t in self.terms:
             if hasattr(t, "accept_step"):
                 t.accept_step()
+        if self.stabilization is not None:
+            # The fields written for this step evaluate the residual again: with the reference
+            # at the re-based state r_S vanishes there, and the free DOFs show the physics
+            # residual (the drag the step carried) instead of a stale c M (U − U_n).
+            self.stabilization.begin_step(self.assembler.view(U), self.lam)
 
     def reject_step(self):
         self.assembler.invalidate()

@@ -291,6 +291,10 @@ class LoadStepper:
         inadmissible = self.problem.inadmissible() if converged else ""
         return reason, its, history, finite, inadmissible
 
+    def _tolerance(self):
+        """The convergence test's bound on |R| at the last residual evaluated."""
+        return max(self.s.atol, self.residual_floor, self.s.rtol * self.assembler.force_scale)
+
     def _relax(self, U, U_n, target, step):
         """Remove the viscous stabilization from the converged state at λ = 1: repeat the step
         from it with the damping scaled by ``RELAXATION_FACTOR`` until the stabilization force
@@ -305,7 +309,7 @@ class LoadStepper:
         its_all, history_all = 0, []
         factor = RELAXATION_FACTOR
         force = stab.force()
-        tol = max(self.s.atol, self.s.rtol * self.assembler.force_scale)
+        tol = self._tolerance()
         for k in range(self.s.stabilization.relaxation_steps):
             if force <= tol:
                 break
@@ -319,22 +323,24 @@ class LoadStepper:
                 stab.restore_base(saved)
                 self.problem.begin_retry(U)
                 self.assembler.residual(U, self.assembler.F, target)
+                why = inadmissible or ("non-finite residual" if not finite else
+                                       f"SNES reason {int(reason)}")
                 self.log(f"step {step + 1:4d}  λ = {target:.6f}  relaxation {k + 1} (damping × "
-                         f"{factor:.3g}) did not converge: back to the state with "
+                         f"{factor:.3g}) did not converge ({why}): back to the state with "
                          f"stabilization force {force:.3e}")
                 factor = math.sqrt(factor)
                 continue
             history_all += history
             new = stab.force()
-            tol = max(self.s.atol, self.s.rtol * self.assembler.force_scale)
+            tol = self._tolerance()
             self.log(f"step {step + 1:4d}  λ = {target:.6f}  relaxation {k + 1}: damping "
                      f"{stab.damping * stab.scale:.3e}, {its} iterations, stabilization force "
                      f"{force:.3e} → {new:.3e}")
             force = new
         if force > tol:
             self.log(f"step {step + 1:4d}  λ = {target:.6f}  warning: the stabilization force "
-                     f"{force:.3e} is above the convergence test's {tol:.3e} after "
-                     f"{self.s.stabilization.relaxation_steps} relaxation steps: the final state "
+                     f"{force:.3e} is above the convergence test's {tol:.3e} after the "
+                     "relaxation steps: the final state "
                      "is not a static equilibrium to the solver's tolerance "
                      "(solver.stabilization.relaxation_steps, docs/solver.md)")
         stab.end_relaxation()
@@ -361,7 +367,8 @@ class LoadStepper:
             t0 = time.perf_counter()
             reason, its, history, finite, inadmissible = self._solve_step(U, U_n, target, step)
             converged = reason > 0 and finite
-            if converged and not inadmissible and target == 1.0 and self.problem.stabilization:
+            if (converged and not inadmissible and target == 1.0
+                    and self.problem.stabilization is not None):
                 relax_its, relax_history = self._relax(U, U_n, target, step)
                 its += relax_its
                 history += relax_history

@@ -7,8 +7,9 @@ Within the load step from the converged state U_n the residual gains
 c the damping (N/mm² per unit of pseudo-time: one load step) and M the lumped, unit-density
 "mass" of the wires: per element of length l_e the HRZ-lumped cubic-Hermite centerline
 (l_e/2 on each end position, l_e³/78 on each end tangent) and the rotations weighted with
-the polar radius of gyration, r_w²/2 × (l_e/6, 2 l_e/3, l_e/6) on the (end, middle, end)
-triads (Simpson's weights). Its tangent c M is added to the Jacobian.
+the polar radius of gyration of a round wire, r_w²/2 × (l_e/6, 2 l_e/3, l_e/6) on the (end,
+middle, end) triads (HRZ of the quadratic Lagrange interpolation), r_w the wire's contact
+radius. Its tangent c M is added to the Jacobian.
 
 It is the static counterpart of a viscous foundation: modes the structure resists only
 weakly — frictionless crossings sliding over each other, a braid whose back ends are free —
@@ -133,9 +134,11 @@ class ViscousStabilization:
                                   "relaxation_steps": self.relaxation_steps}}
 
     def checkpoint(self):
-        """State between steps for a restart: the figures (U_n is the restored state)."""
-        return {"largest_force": self.largest_force, "relaxation_steps": self.relaxation_steps}
+        """The figures for a restart (U_n is the restored state; relaxation happens only in
+        the last step, so there is no relaxation state between steps)."""
+        return {"largest_force": self.largest_force,
+                "last_force": self.stats.get("stabilization_force", 0.0)}
 
     def restore(self, state):
         self.largest_force = float(state["largest_force"])
-        self.relaxation_steps = int(state["relaxation_steps"])
+        self.stats = {"stabilization_force": float(state["last_force"])}

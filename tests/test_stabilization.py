@@ -31,9 +31,13 @@ def test_lumped_mass_is_the_hrz_lumping_of_the_consistent_hermite_mass():
     assert pos[ends] == pytest.approx(hrz[[0, 2]], rel=1e-13)
     assert tan[ends] == pytest.approx(hrz[[1, 3]], rel=1e-13)
     assert pos[layout.elements[0, 2]] == tan[layout.elements[0, 2]] == 0.0
-    # Rotations: r_w²/2 per unit length (polar radius of gyration), Simpson over the 3 nodes.
-    assert rot[layout.elements[0]] == pytest.approx(r_w**2 / 2 * l * np.array([1, 1, 4]) / 6,
-                                                    rel=1e-13)
+    # Rotations: r_w²/2 per unit length (the polar radius of gyration) times the HRZ lumping
+    # of the consistent mass of the quadratic Lagrange interpolation of the triads (nodes
+    # end a at ξ = −1, end b at ξ = 1, middle at ξ = 0).
+    lagrange = [np.array([x * (x - 1) / 2, x * (x + 1) / 2, 1 - x * x]) for x in xi]
+    Mr = sum(wq * l / 2 * np.outer(n, n) for n, wq in zip(lagrange, w))
+    hrz_r = np.diag(Mr) * l / np.trace(Mr)
+    assert rot[layout.elements[0]] == pytest.approx(r_w**2 / 2 * hrz_r, rel=1e-13)
 
 
 def test_lumped_mass_of_a_wire_sums_to_its_length():
@@ -56,7 +60,7 @@ def stabilized_cantilever(out, damping, relaxation_steps=None):
 
 
 def test_relaxation_at_the_end_recovers_the_static_cantilever(tmp_path):
-    """c = 1 N/mm² drags the tip back by ≈ 0.25 % of its deflection (c M ΔU against the 5 N
+    """c = 1 N/mm² drags the tip back by 0.24 % of its deflection (c M ΔU against the 5 N
     tip load); the relaxation steps at λ = 1 remove it down to the convergence test, to the
     state of the unstabilized run."""
     ref = cantilever_tip_load(5.0)
@@ -112,7 +116,10 @@ def test_hinged_pendulum_swings_down_only_with_stabilization(tmp_path):
     assert tip["tip.x"] == pytest.approx(0.0, abs=1e-7)
     assert tip["tip.y"] == pytest.approx(-L * (1 + 1.0 / EA), rel=1e-9)
     run = read_run(tmp_path / "stab")
-    assert run["stabilization"]["relaxation_steps"] >= 1
+    # The drag dies out as the bar comes to rest: the last step's is at the convergence
+    # test's level (rtol × |F| plus round-off), so no relaxation repeat was needed.
+    assert run["stabilization"]["largest_force"] > 1e-2
+    assert run["stabilization"]["last_force"] < 1e-7
 
 
 def test_nodes_with_dirichlet_conditions_are_not_damped(tmp_path):
@@ -129,3 +136,18 @@ def test_nodes_with_dirichlet_conditions_are_not_damped(tmp_path):
     # The triples without a constrained DOF stay: positions of the 8 other end nodes, all 9
     # tangents (the root's is free), rotations of the 8 other end and the 8 middle nodes.
     assert stab.dofs.shape == (8 + 9 + 16, 3)
+
+
+def test_a_restart_may_switch_the_stabilization_on(tmp_path):
+    """The stabilization is no Term of the checkpoint: the pendulum that stopped without it
+    continues from its last converged step (λ = 0) with it, and ends hanging."""
+    free = write_scene(tmp_path, pendulum("out"), "pendulum.yaml")
+    assert run_inprocess("run", free) == 1
+    stab = write_scene(tmp_path, pendulum("out", {"damping": 0.1}), "pendulum.yaml")
+    from fdpetsc.cli import main
+
+    assert main(["run", stab, "--restart"]) == 0
+    run = read_run(tmp_path / "out")
+    assert run["status"] == "converged" and run["terms"] == ["beam elasticity", "nodal loads"]
+    tip = read_monitors(tmp_path / "out")[-1]
+    assert tip["tip.y"] == pytest.approx(-L * (1 + 1.0 / (E * math.pi * R**2)), rel=1e-9)

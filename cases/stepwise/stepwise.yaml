@@ -35,10 +35,12 @@
 #   (190 steps, 1522 against 1534 iterations) at two residual evaluations per iteration
 #   (233 s against 145 s on 2 ranks).
 # - Stabilization (docs/solver.md): the increment in which the tube first touches the braid
-#   (λ ≈ 0.035) did not converge without it in 30 iterations (the residual fell by a few per
-#   cent per iteration); with the viscous stabilization c = 1 N/mm² it converges in 5–30
-#   iterations at Δλ up to 1e-2. The stabilized intermediate states carry a drag c M ΔU;
-#   relaxation steps at λ = 1 remove it before the MCR is evaluated.
+#   (λ ≈ 0.035) does not converge without it in 30 iterations (the residual fell by a few per
+#   cent per iteration). With the viscous stabilization c = 0.01 N/mm² it converges at
+#   Δλ ≈ 1e-3–4e-3 in 7–19 iterations. c = 1 converged faster but its drag dominated the
+#   physics (84 N of radial force at λ = 0.1) and the run stalled at λ = 0.121.
+# - Status: not yet run to λ = 1 (docs/validation.md): at Δλ ≈ 2e-3 and ≈ 25 s per step on
+#   2 ranks the whole run takes hours; it continues from its checkpoint with --restart.
 # Variants of the braiding angle (the paper's ±4°): stepwise_133.6.yaml, stepwise_141.6.yaml.
 title: stepwise compression (PED, braiding angle 137.6°)
 braid:
@@ -89,7 +91,7 @@ solver:
   max_increment: 0.05
   max_gap_change: 0.003
   line_search: basic
-  stabilization: {damping: 1.0}
+  stabilization: {damping: 0.01}
 output:
   dir: ../../out/stepwise
   every: 5

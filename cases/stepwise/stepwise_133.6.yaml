@@ -45,9 +45,11 @@ solver:
   steps: 200
   max_step: 0.01
   max_iterations: 30
+  easy_iterations: 10
   max_increment: 0.05
   max_gap_change: 0.003
   line_search: basic
+  stabilization: {damping: 0.01}
 output:
   dir: ../../out/stepwise_133.6
   every: 5
