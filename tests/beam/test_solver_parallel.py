@@ -102,3 +102,27 @@ def test_two_ranks_match_serial_and_serial_is_deterministic(tmp_path):
         np.testing.assert_allclose(r, -F, atol=1e-8)
         r2 = np.array([rows2[-1][f"{n}_root.{c}"] for c in "xyz"])
         np.testing.assert_allclose(r2, r, atol=1e-9)
+
+
+def test_stabilized_and_relaxed_on_two_ranks_matches_the_plain_serial_run(tmp_path):
+    """The viscous stabilization (docs/solver.md) on 2 ranks: each rank damps the DOFs it
+    owns. With a drag that changes the intermediate states (c = 100 N/mm² against tip loads
+    of 0.3–0.5 N) the steps differ from the plain run's, but after the relaxation at λ = 1
+    the tips are the plain serial run's, and the 2-rank run is the serial stabilized one."""
+    plain = write_scene(tmp_path, multi_beam_scene(tmp_path / "unused"), "plain.yaml")
+    scene = multi_beam_scene(tmp_path / "unused")
+    scene["solver"]["stabilization"] = {"damping": 100.0}
+    stab = write_scene(tmp_path, scene, "stabilized.yaml")
+    d0, d1, d2 = tmp_path / "plain", tmp_path / "serial", tmp_path / "ranks2"
+    assert run_inprocess("run", plain, d0) == 0
+    assert run_inprocess("run", stab, d1) == 0
+    proc = run_cli(["run", stab, "--out", str(d2)], ranks=2)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    tips0, _ = _tips(read_monitors(d0))
+    tips1, _ = _tips(read_monitors(d1))
+    tips2, _ = _tips(read_monitors(d2))
+    scale = np.abs(tips0).max()
+    assert read_run(d1)["stabilization"]["relaxation_steps"] >= 1
+    assert np.abs(tips1[1] - tips0[1]).max() > 1e-4 * scale  # the drag held the first step back
+    np.testing.assert_allclose(tips1[-1], tips0[-1], rtol=0, atol=1e-9 * scale)
+    np.testing.assert_allclose(tips2, tips1, rtol=0, atol=1e-10 * scale)
