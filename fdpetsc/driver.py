@@ -79,8 +79,9 @@ def _summary_lines(scene, model, problem, checks):
              f"terms      {', '.join(problem.term_names)}"]
     st = scene.solver.stabilization
     if st is not None:
-        lines.append(f"stabilized viscous, damping c = {st.damping:g} N/mm² per load step; "
-                     f"at λ = 1 at most {st.relaxation_steps} relaxation steps (docs/solver.md)")
+        when = "after every step" if st.relax == "every_step" else "at λ = 1"
+        lines.append(f"stabilized viscous, damping c = {st.damping:g} N/mm² per load step, relaxed "
+                     f"{when} in at most {st.relaxation_steps} repeats (docs/solver.md)")
     for r in range(lay.rank_dof_range.size - 1):
         wires = np.nonzero(lay.wire_rank == r)[0]
         if wires.size == 0:

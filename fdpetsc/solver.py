@@ -296,7 +296,8 @@ class LoadStepper:
         return max(self.s.atol, self.residual_floor, self.s.rtol * self.assembler.force_scale)
 
     def _relax(self, U, U_n, target, step):
-        """Remove the viscous stabilization from the converged state at λ = 1: repeat the step
+        """Remove the viscous stabilization from a converged state (every step's, or only the
+        one at λ = 1 with ``relax: final``): repeat the step
         from it with the damping scaled by ``RELAXATION_FACTOR`` until the stabilization force
         c M ΔU of the last repeat passes the convergence test (max(atol, rtol · force scale)),
         at most ``relaxation_steps`` repeats. A repeat that does not converge is undone and
@@ -340,9 +341,8 @@ class LoadStepper:
         if force > tol:
             self.log(f"step {step + 1:4d}  λ = {target:.6f}  warning: the stabilization force "
                      f"{force:.3e} is above the convergence test's {tol:.3e} after the "
-                     "relaxation steps: the final state "
-                     "is not a static equilibrium to the solver's tolerance "
-                     "(solver.stabilization.relaxation_steps, docs/solver.md)")
+                     "relaxation steps: this state is not a static equilibrium to the "
+                     "solver's tolerance (solver.stabilization.relaxation_steps, docs/solver.md)")
         stab.end_relaxation()
         return its_all, history_all
 
@@ -367,8 +367,9 @@ class LoadStepper:
             t0 = time.perf_counter()
             reason, its, history, finite, inadmissible = self._solve_step(U, U_n, target, step)
             converged = reason > 0 and finite
-            if (converged and not inadmissible and target == 1.0
-                    and self.problem.stabilization is not None):
+            stab = self.s.stabilization
+            if (converged and not inadmissible and stab is not None
+                    and (target == 1.0 or stab.relax == "every_step")):
                 relax_its, relax_history = self._relax(U, U_n, target, step)
                 its += relax_its
                 history += relax_history

@@ -15,11 +15,12 @@ It is the static counterpart of a viscous foundation: modes the structure resist
 weakly — frictionless crossings sliding over each other, a braid whose back ends are free —
 gain a stiffness c M for the duration of one step, so Newton solves a well-conditioned
 problem and converges quadratically instead of cycling between contact states. The price is
-the stabilization force c M ΔU, which is not a physical force: it is reported per step
-(``stabilization_force``, beside the convergence test's force scale) and removed at λ = 1
-by relaxation steps that repeat the last step with c divided by ten each time (by less after
-a repeat that did not converge) until the stabilization force of the last one passes the
-convergence test (``LoadStepper``). Nodes with a Dirichlet condition are not damped, so
+the stabilization force c M ΔU, which is not a physical force. Relaxation steps remove it:
+they repeat the step from its own result with c divided by ten each time (by less after a
+repeat that did not converge) until the stabilization force of the last one passes the
+convergence test (``LoadStepper``), after every step (``relax: every_step``, each accepted
+state an equilibrium) or only at λ = 1 (``relax: final``, the intermediate states dragged).
+What remains is reported per step (``stabilization_force``). Nodes with a Dirichlet condition are not damped, so
 the reactions stay those of the physics.
 """
 import numpy as np
@@ -134,11 +135,13 @@ class ViscousStabilization:
                                   "relaxation_steps": self.relaxation_steps}}
 
     def checkpoint(self):
-        """The figures for a restart (U_n is the restored state; relaxation happens only in
-        the last step, so there is no relaxation state between steps)."""
+        """The figures for a restart (U_n is the restored state; a relaxation ends within its
+        step, so none is under way between steps)."""
         return {"largest_force": self.largest_force,
-                "last_force": self.stats.get("stabilization_force", 0.0)}
+                "last_force": self.stats.get("stabilization_force", 0.0),
+                "relaxation_steps": self.relaxation_steps}
 
     def restore(self, state):
         self.largest_force = float(state["largest_force"])
         self.stats = {"stabilization_force": float(state["last_force"])}
+        self.relaxation_steps = int(state["relaxation_steps"])

@@ -50,38 +50,50 @@ def test_lumped_mass_of_a_wire_sums_to_its_length():
         assert rot[nodes].sum() == pytest.approx(radius**2 / 2 * length, rel=1e-13)
 
 
-def stabilized_cantilever(out, damping, relaxation_steps=None):
+def stabilized_cantilever(out, damping, relaxation_steps=None, relax=None):
     scene = cantilever(16, load=5.0, steps=4, out=out)
     stab = {"damping": damping}
     if relaxation_steps is not None:
         stab["relaxation_steps"] = relaxation_steps
+    if relax is not None:
+        stab["relax"] = relax
     scene["solver"]["stabilization"] = stab
     return scene
 
 
-def test_relaxation_at_the_end_recovers_the_static_cantilever(tmp_path):
+def test_relaxation_recovers_the_static_cantilever(tmp_path):
     """c = 1 N/mm² drags the tip back by 0.24 % of its deflection (c M ΔU against the 5 N
-    tip load); the relaxation steps at λ = 1 remove it down to the convergence test, to the
-    state of the unstabilized run."""
+    tip load). Relaxation steps remove the drag down to the convergence test: after every
+    step (the default), every state is the unstabilized run's; with ``relax: final`` only
+    the last one is."""
     ref = cantilever_tip_load(5.0)
-    for d in ("plain", "held", "relaxed"):
+    for d in ("plain", "held", "final", "every"):
         (tmp_path / d).mkdir()
     plain, _ = tip_after_run(tmp_path / "plain", cantilever(16, load=5.0, steps=4))
     held, held_run = tip_after_run(tmp_path / "held", stabilized_cantilever("out", 1.0, 0))
-    rows, run = tip_after_run(tmp_path / "relaxed", stabilized_cantilever("out", 1.0))
+    final, final_run = tip_after_run(tmp_path / "final",
+                                     stabilized_cantilever("out", 1.0, relax="final"))
+    every, every_run = tip_after_run(tmp_path / "every", stabilized_cantilever("out", 1.0))
     held_error = abs(-held[-1]["tip.y"] - ref.deflection) / ref.deflection
-    error = abs(-rows[-1]["tip.y"] - ref.deflection) / ref.deflection
     assert held_error > 2e-3  # the stabilization changed the unrelaxed state measurably
-    assert error < 1e-3  # the unstabilized solver's tolerance (test_mechanics)
-    assert rows[-1]["tip.y"] == pytest.approx(plain[-1]["tip.y"], rel=1e-8)
     assert held_run["stabilization"]["relaxation_steps"] == 0
-    st = run["stabilization"]
-    assert st["damping"] == 1.0 and 1 <= st["relaxation_steps"] <= 8
-    # The last stabilization force passes the convergence test: rtol × (|reaction| + |load|).
-    assert st["last_force"] <= 1e-8 * 2 * 5.0
     assert held_run["stabilization"]["last_force"] > 1e-3
-    assert rows[-1]["root.y"] == pytest.approx(5.0, rel=1e-8)  # equilibrium after relaxation
-    assert run["terms"] == ["beam elasticity", "nodal loads"]  # no Term of the physics
+    lam = [r["load_factor"] for r in plain]
+    for rows, run in ((final, final_run), (every, every_run)):
+        assert [r["load_factor"] for r in rows] == lam
+        assert abs(-rows[-1]["tip.y"] - ref.deflection) / ref.deflection < 1e-3
+        # Both runs pass the same convergence test, |R| ≤ rtol × force scale: 1e-6 apart.
+        assert rows[-1]["tip.y"] == pytest.approx(plain[-1]["tip.y"], rel=1e-6)
+        # The last stabilization force passes the convergence test: rtol × (|reaction| + |load|).
+        assert run["stabilization"]["last_force"] <= 1e-8 * 2 * 5.0
+        assert rows[-1]["root.y"] == pytest.approx(5.0, rel=1e-8)  # equilibrium
+        assert run["terms"] == ["beam elasticity", "nodal loads"]  # no Term of the physics
+    # relax: final leaves the intermediate states dragged; every_step relaxes each one.
+    assert abs(final[1]["tip.y"] - plain[1]["tip.y"]) > 1e-3 * abs(plain[1]["tip.y"])
+    for r, p in zip(every, plain):
+        assert r["tip.y"] == pytest.approx(p["tip.y"], rel=1e-6)
+    assert 1 <= final_run["stabilization"]["relaxation_steps"] <= 8
+    assert every_run["stabilization"]["relaxation_steps"] >= 4  # at least one per step
 
 
 def pendulum(out, stabilization=None):
@@ -116,10 +128,9 @@ def test_hinged_pendulum_swings_down_only_with_stabilization(tmp_path):
     assert tip["tip.x"] == pytest.approx(0.0, abs=1e-7)
     assert tip["tip.y"] == pytest.approx(-L * (1 + 1.0 / EA), rel=1e-9)
     run = read_run(tmp_path / "stab")
-    # The drag dies out as the bar comes to rest: the last step's is at the convergence
-    # test's level (rtol × |F| plus round-off), so no relaxation repeat was needed.
-    assert run["stabilization"]["largest_force"] > 1e-2
-    assert run["stabilization"]["last_force"] < 1e-7
+    # Every step was relaxed to the convergence test's level (rtol × |F| plus round-off).
+    assert run["stabilization"]["relaxation_steps"] >= 1
+    assert run["stabilization"]["largest_force"] < 1e-7
 
 
 def test_nodes_with_dirichlet_conditions_are_not_damped(tmp_path):

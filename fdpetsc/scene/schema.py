@@ -77,6 +77,7 @@ DEFAULTS = {
     "solver.line_search": "basic",
     "solver.stabilization": None,
     "solver.stabilization.relaxation_steps": 8,
+    "solver.stabilization.relax": "every_step",
     "solver.petsc_options": {"ksp_type": "preonly", "pc_factor_mat_solver_type": "mumps"},
     "output.dir": "= out/<scene file stem> (stem 'scene' for a dict)",
     "output.every": 1,
@@ -438,7 +439,8 @@ class PositionalCoupling:
 @_frozen
 class Stabilization:
     damping: float           # c, N/mm² per load step (fdpetsc/stabilization.py)
-    relaxation_steps: int    # repeats of the step at λ = 1 with c / 10 each
+    relaxation_steps: int    # repeats of a step with c / 10 each
+    relax: str = "every_step"  # "every_step" or "final" (only the step reaching λ = 1)
 
 
 @_frozen
@@ -1075,11 +1077,13 @@ def _parse_solver(v, p):
 
 def _parse_stabilization(v, p):
     mapping(v, p)
-    keys(v, p, ("damping", "relaxation_steps"), required=("damping",))
+    keys(v, p, ("damping", "relaxation_steps", "relax"), required=("damping",))
     return Stabilization(
         damping=number(v["damping"], join(p, "damping"), gt=0),
         relaxation_steps=integer(_opt(v, "relaxation_steps", "solver.stabilization.relaxation_steps"),
-                                 join(p, "relaxation_steps"), ge=0))
+                                 join(p, "relaxation_steps"), ge=0),
+        relax=choice(_opt(v, "relax", "solver.stabilization.relax"), join(p, "relax"),
+                     ("every_step", "final")))
 
 
 def _parse_output(v, p, sets, base_dir, stem, has_contact):

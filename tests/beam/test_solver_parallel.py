@@ -106,9 +106,9 @@ def test_two_ranks_match_serial_and_serial_is_deterministic(tmp_path):
 
 def test_stabilized_and_relaxed_on_two_ranks_matches_the_plain_serial_run(tmp_path):
     """The viscous stabilization (docs/solver.md) on 2 ranks: each rank damps the DOFs it
-    owns. With a drag that changes the intermediate states (c = 100 N/mm² against tip loads
-    of 0.3–0.5 N) the steps differ from the plain run's, but after the relaxation at λ = 1
-    the tips are the plain serial run's, and the 2-rank run is the serial stabilized one."""
+    owns. A drag that would change the states (c = 100 N/mm² against tip loads of 0.3–0.5 N)
+    is relaxed away after every step, so every step's tips are the plain serial run's, and the
+    2-rank run is the serial stabilized one."""
     plain = write_scene(tmp_path, multi_beam_scene(tmp_path / "unused"), "plain.yaml")
     scene = multi_beam_scene(tmp_path / "unused")
     scene["solver"]["stabilization"] = {"damping": 100.0}
@@ -122,7 +122,6 @@ def test_stabilized_and_relaxed_on_two_ranks_matches_the_plain_serial_run(tmp_pa
     tips1, _ = _tips(read_monitors(d1))
     tips2, _ = _tips(read_monitors(d2))
     scale = np.abs(tips0).max()
-    assert read_run(d1)["stabilization"]["relaxation_steps"] >= 1
-    assert np.abs(tips1[1] - tips0[1]).max() > 1e-4 * scale  # the drag held the first step back
-    np.testing.assert_allclose(tips1[-1], tips0[-1], rtol=0, atol=1e-9 * scale)
+    assert read_run(d1)["stabilization"]["relaxation_steps"] >= 3  # at least one per step
+    np.testing.assert_allclose(tips1, tips0, rtol=0, atol=1e-9 * scale)
     np.testing.assert_allclose(tips2, tips1, rtol=0, atol=1e-10 * scale)
