@@ -36,11 +36,16 @@
 #   (233 s against 145 s on 2 ranks).
 # - Stabilization (docs/solver.md): the increment in which the tube first touches the braid
 #   (λ ≈ 0.035) does not converge without it in 30 iterations (the residual fell by a few per
-#   cent per iteration). With the viscous stabilization c = 0.01 N/mm² it converges at
-#   Δλ ≈ 1e-3–4e-3 in 7–19 iterations. c = 1 converged faster but its drag dominated the
-#   physics (84 N of radial force at λ = 0.1) and the run stalled at λ = 0.121.
-# - Status: not yet run to λ = 1 (docs/validation.md): at Δλ ≈ 2e-3 and ≈ 25 s per step on
-#   2 ranks the whole run takes hours; it continues from its checkpoint with --restart.
+#   cent per iteration). With the viscous stabilization it does (c = 0.01 N/mm²: Δλ = 1e-2 in
+#   24 iterations). Relaxed after every step (the default), each state is an equilibrium:
+#   with c = 0.01 the first relaxation repeats (c × 0.1, then × 0.32) did not converge; with
+#   c = 0.1 they do with the gentler factor (drag 2.2e-2 → 7.8e-3 → 3.6e-3 → 1.1e-3 N in
+#   repeats of 13–24 iterations). Without relaxation (`relax: final`) the drag carries the
+#   braid onto another path: c = 1 stalled at λ = 0.121 (84 N of radial force at λ = 0.1),
+#   c = 0.01 crept at Δλ ≈ 2e-4 by λ = 0.076.
+# - Status: not yet run to λ = 1 (docs/validation.md): with the relaxation repeats a step
+#   costs minutes on 2 ranks and the whole run many hours; it continues from its checkpoint
+#   with `fdpetsc run cases/stepwise/stepwise.yaml --restart`.
 # Variants of the braiding angle (the paper's ±4°): stepwise_133.6.yaml, stepwise_141.6.yaml.
 title: stepwise compression (PED, braiding angle 137.6°)
 braid:
@@ -91,7 +96,7 @@ solver:
   max_increment: 0.05
   max_gap_change: 0.003
   line_search: basic
-  stabilization: {damping: 0.01}
+  stabilization: {damping: 0.1}
 output:
   dir: ../../out/stepwise
   every: 5
