@@ -89,6 +89,9 @@ def case_section(name, scene, title, out_dir, pictures_dir):
     os.makedirs(pictures_dir, exist_ok=True)
     shown = [p for p in PICTURES if os.path.exists(os.path.join(out_dir, p))]
     renders = sorted(f for f in os.listdir(out_dir) if f.startswith("render_"))
+    for p in os.listdir(pictures_dir):  # renders of an earlier run of the case
+        if p.startswith("render_") and p not in renders:
+            os.remove(os.path.join(pictures_dir, p))
     for p in shown + renders:
         shutil.copy(os.path.join(out_dir, p), os.path.join(pictures_dir, p))
     rel = os.path.relpath(pictures_dir, os.path.join(ROOT, "docs"))
