@@ -297,13 +297,12 @@ class LoadStepper:
 
     def _relax(self, U, U_n, target, step):
         """Remove the viscous stabilization from a converged state (every step's, or only the
-        one at λ = 1 with ``relax: final``): repeat the step
-        from it with the damping scaled by ``RELAXATION_FACTOR`` until the stabilization force
-        c M ΔU of the last repeat passes the convergence test (max(atol, rtol · force scale)),
-        at most ``relaxation_steps`` repeats. A repeat that does not converge is undone and
-        tried again with the square root of its factor (a gentler reduction); the state kept
-        is the last converged one, whose stabilization force is logged. Returns (iterations,
-        |R| history) of the repeats."""
+        one at λ = 1 with ``relax: final``): repeat the step from it with the damping scaled
+        by ``RELAXATION_FACTOR`` until the stabilization force c M ΔU of the last repeat
+        passes the convergence test (``_tolerance``), at most ``relaxation_steps`` repeats. A
+        repeat that does not converge is undone and tried again with the square root of its
+        factor (a gentler reduction); the state kept is the last converged one, whose
+        stabilization force is logged. Returns (iterations, |R| history) of the repeats."""
         from fdpetsc.stabilization import RELAXATION_FACTOR
 
         stab = self.problem.stabilization
@@ -367,6 +366,7 @@ class LoadStepper:
             t0 = time.perf_counter()
             reason, its, history, finite, inadmissible = self._solve_step(U, U_n, target, step)
             converged = reason > 0 and finite
+            solve_its = its  # how hard the increment was; the relaxation repeats do not count
             stab = self.s.stabilization
             if (converged and not inadmissible and stab is not None
                     and (target == 1.0 or stab.relax == "every_step")):
@@ -388,7 +388,7 @@ class LoadStepper:
                 for warning in self.problem.step_warnings():
                     self.log(f"step {step:4d}  warning: {warning}")
                 consecutive_cuts = 0
-                if its <= s.easy_iterations:
+                if solve_its <= s.easy_iterations:
                     dlam = min(dlam * s.grow_factor, s.max_step)
                 self.dlam = dlam  # before on_step: a checkpoint written there holds the next Δλ
                 if self.on_step is not None:

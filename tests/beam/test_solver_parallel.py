@@ -118,10 +118,18 @@ def test_stabilized_and_relaxed_on_two_ranks_matches_the_plain_serial_run(tmp_pa
     assert run_inprocess("run", stab, d1) == 0
     proc = run_cli(["run", stab, "--out", str(d2)], ranks=2)
     assert proc.returncode == 0, proc.stderr[-3000:]
-    tips0, _ = _tips(read_monitors(d0))
-    tips1, _ = _tips(read_monitors(d1))
+    rows0, rows1 = read_monitors(d0), read_monitors(d1)
+    tips0, _ = _tips(rows0)
+    tips1, _ = _tips(rows1)
     tips2, _ = _tips(read_monitors(d2))
     scale = np.abs(tips0).max()
     assert read_run(d1)["stabilization"]["relaxation_steps"] >= 3  # at least one per step
-    np.testing.assert_allclose(tips1, tips0, rtol=0, atol=1e-9 * scale)
+    # The controllers may choose other increments (the stabilized solves are easier); at
+    # every λ both runs reached, and at λ = 1, the states agree.
+    lam0 = [r["load_factor"] for r in rows0]
+    common = [(i, lam0.index(r["load_factor"])) for i, r in enumerate(rows1)
+              if r["load_factor"] in lam0]
+    assert common[-1] == (len(rows1) - 1, len(rows0) - 1) and len(common) >= 2
+    for i, j in common:
+        np.testing.assert_allclose(tips1[i], tips0[j], rtol=0, atol=1e-9 * scale)
     np.testing.assert_allclose(tips2, tips1, rtol=0, atol=1e-10 * scale)
