@@ -107,8 +107,8 @@ def test_two_ranks_match_serial_and_serial_is_deterministic(tmp_path):
 def test_stabilized_and_relaxed_on_two_ranks_matches_the_plain_serial_run(tmp_path):
     """The viscous stabilization (docs/solver.md) on 2 ranks: each rank damps the DOFs it
     owns. A drag that would change the states (c = 100 N/mm² against tip loads of 0.3–0.5 N)
-    is relaxed away after every step, so every step's tips are the plain serial run's, and the
-    2-rank run is the serial stabilized one."""
+    is relaxed away after every step, so the tips at every λ both runs reach are the plain serial
+    run's, and the 2-rank run is the serial stabilized one."""
     plain = write_scene(tmp_path, multi_beam_scene(tmp_path / "unused"), "plain.yaml")
     scene = multi_beam_scene(tmp_path / "unused")
     scene["solver"]["stabilization"] = {"damping": 100.0}
