@@ -301,8 +301,9 @@ class LoadStepper:
         by ``RELAXATION_FACTOR`` until the stabilization force c M ΔU of the last repeat
         passes the convergence test (``_tolerance``), at most ``relaxation_steps`` repeats. A
         repeat that does not converge is undone and tried again with the square root of its
-        factor (a gentler reduction); the state kept is the last converged one, whose
-        stabilization force is logged. Returns (iterations, |R| history) of the repeats."""
+        factor (a gentler reduction), a converged one squares it again (down to
+        ``RELAXATION_FACTOR``); the state kept is the last converged one, whose stabilization
+        force is logged. Returns (iterations, |R| history) of the repeats."""
         from fdpetsc.stabilization import RELAXATION_FACTOR
 
         stab = self.problem.stabilization
@@ -337,6 +338,7 @@ class LoadStepper:
                      f"{stab.damping * stab.scale:.3e}, {its} iterations, stabilization force "
                      f"{force:.3e} → {new:.3e}")
             force = new
+            factor = max(factor * factor, RELAXATION_FACTOR)  # back towards the full reduction
         if force > tol:
             self.log(f"step {step + 1:4d}  λ = {target:.6f}  warning: the stabilization force "
                      f"{force:.3e} is above the convergence test's {tol:.3e} after the "

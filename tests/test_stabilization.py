@@ -162,3 +162,34 @@ def test_a_restart_may_switch_the_stabilization_on(tmp_path):
     assert run["status"] == "converged" and run["terms"] == ["beam elasticity", "nodal loads"]
     tip = read_monitors(tmp_path / "out")[-1]
     assert tip["tip.y"] == pytest.approx(-L * (1 + 1.0 / (E * math.pi * R**2)), rel=1e-9)
+
+
+def test_a_relaxation_repeat_that_fails_is_undone_and_retried_gentler(tmp_path, monkeypatch):
+    """The first relaxation repeat of every step is made to fail (as the PED's did): the
+    state goes back to the last converged one, the next repeat uses √0.1 of the damping, a
+    converged repeat returns to 0.1, and the run still ends at the plain run's tip."""
+    from petsc4py import PETSc
+
+    from fdpetsc import solver
+
+    (tmp_path / "plain").mkdir()
+    (tmp_path / "failing").mkdir()
+    plain, _ = tip_after_run(tmp_path / "plain", cantilever(16, load=5.0, steps=4))
+    scales = []
+    original = solver.LoadStepper._solve_step
+
+    def solve_step(self, U, U_n, target, step):
+        stab = self.problem.stabilization
+        if stab.scale < 1.0:  # a relaxation repeat
+            scales.append(stab.scale)
+            if len(scales) == 1:
+                return (PETSc.SNES.ConvergedReason.DIVERGED_MAX_IT, 0, [1.0], True, "")
+        return original(self, U, U_n, target, step)
+
+    monkeypatch.setattr(solver.LoadStepper, "_solve_step", solve_step)
+    rows, run = tip_after_run(tmp_path / "failing", stabilized_cantilever("out", 1.0))
+    # scales: 0.1 (failed), then √0.1, then √0.1 × 0.1 (the factor squared back to 0.1), …
+    assert scales[0] == pytest.approx(0.1) and scales[1] == pytest.approx(math.sqrt(0.1))
+    assert scales[2] == pytest.approx(math.sqrt(0.1) * 0.1)
+    assert run["stabilization"]["relaxation_steps"] == len(scales) - 1  # the failed one undone
+    assert rows[-1]["tip.y"] == pytest.approx(plain[-1]["tip.y"], rel=1e-6)
