@@ -118,8 +118,10 @@ def build_problem(comm, scene, model):
 
         for pairs, eps, _ in coupling_pairs(scene, model):
             terms.append(PositionalCoupling(model, rank, pairs, eps))
+    stabilization = None
     if scene.solver.stabilization is not None:
         from fdpetsc.stabilization import ViscousStabilization
 
-        terms.append(ViscousStabilization(model, rank, scene.solver.stabilization.damping, comm))
-    return Problem(comm, model, scene, extra_terms=terms, timers=timers)
+        stabilization = ViscousStabilization(model, rank, scene.solver.stabilization.damping, comm)
+    return Problem(comm, model, scene, extra_terms=terms, timers=timers,
+                   stabilization=stabilization)

@@ -92,7 +92,7 @@ def build_dirichlet(model, boundary, axis=((0, 0, 0), (0, 0, 1))):
 
 
 class Problem:
-    def __init__(self, comm, model, scene, extra_terms=(), timers=None):
+    def __init__(self, comm, model, scene, extra_terms=(), timers=None, stabilization=None):
         self.comm = comm
         self.model = model
         self.scene = scene
@@ -115,13 +115,12 @@ class Problem:
             self.terms.append(loads)
         self.terms += list(extra_terms)
         # The viscous stabilization belongs to how the scene is solved, not to what is solved:
-        # a restart may switch it on or off (``solver`` may change), so it is no Term of the
-        # checkpoint (its figures are the LoadStepper's).
-        from fdpetsc.stabilization import ViscousStabilization
-
-        self.stabilization = next((t for t in self.terms if isinstance(t, ViscousStabilization)),
-                                  None)
-        self._state_terms = [t for t in self.terms if t is not self.stabilization]
+        # a restart may switch it on or off (``solver`` may change), so it is assembled last
+        # and is no Term of the checkpoint (its figures are the LoadStepper's).
+        self._state_terms = list(self.terms)
+        self.stabilization = stabilization
+        if stabilization is not None:
+            self.terms.append(stabilization)
         self.symmetric_tangent = self._symmetric_tangent()
         self.dirichlet, self.frames = build_dirichlet(model, scene.boundary)
         if self.stabilization is not None:

@@ -295,6 +295,11 @@ class LoadStepper:
         """The convergence test's bound on |R| at the last residual evaluated."""
         return max(self.s.atol, self.residual_floor, self.s.rtol * self.assembler.force_scale)
 
+    def _relaxes(self, target):
+        """Whether the step to ``target`` is relaxed (``solver.stabilization.relax``)."""
+        st = self.s.stabilization
+        return st is not None and (target == 1.0 or st.relax == "every_step")
+
     def _relax(self, U, U_n, target, step):
         """Remove the viscous stabilization from a converged state (every step's, or only the
         one at λ = 1 with ``relax: final``): repeat the step from it with the damping scaled
@@ -369,9 +374,7 @@ class LoadStepper:
             reason, its, history, finite, inadmissible = self._solve_step(U, U_n, target, step)
             converged = reason > 0 and finite
             solve_its = its  # how hard the increment was; the relaxation repeats do not count
-            stab = self.s.stabilization
-            if (converged and not inadmissible and stab is not None
-                    and (target == 1.0 or stab.relax == "every_step")):
+            if converged and not inadmissible and self._relaxes(target):
                 relax_its, relax_history = self._relax(U, U_n, target, step)
                 its += relax_its
                 history += relax_history
@@ -442,9 +445,9 @@ class LoadStepper:
         return out
 
     def restore(self, state):
-        for key in ("lam", "dlam", "steps_done", "total_cuts", "total_iterations",
-                    "limited_iterations"):
-            setattr(self, key, state[key])
+        for key in self.checkpoint():
+            if key != "stabilization":
+                setattr(self, key, state[key])
         # A run restarted with stabilization switched on starts its figures afresh.
         if self.problem.stabilization is not None and "stabilization" in state:
             self.problem.stabilization.restore(state["stabilization"])

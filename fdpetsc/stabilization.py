@@ -14,20 +14,20 @@ radius. Its tangent c M is added to the Jacobian.
 It is the static counterpart of a viscous foundation: modes the structure resists only
 weakly — frictionless crossings sliding over each other, a braid whose back ends are free —
 gain a stiffness c M for the duration of one step, so Newton solves a well-conditioned
-problem and converges quadratically instead of cycling between contact states. The price is
+problem instead of creeping along them between contact states. The price is
 the stabilization force c M ΔU, which is not a physical force. Relaxation steps remove it:
 they repeat the step from its own result with c divided by ten each time (by less after a
 repeat that did not converge) until the stabilization force of the last one passes the
 convergence test (``LoadStepper``), after every step (``relax: every_step``, each accepted
 state an equilibrium) or only at λ = 1 (``relax: final``, the intermediate states dragged).
-What remains is reported per step (``stabilization_force``). Nodes with a Dirichlet condition are not damped, so
-the reactions stay those of the physics.
+What remains is reported per step (``stabilization_force``). Nodes with a Dirichlet
+condition are not damped, so the reactions stay those of the physics.
 """
 import numpy as np
 
 from fdpetsc.assembly import Blocks
 
-RELAXATION_FACTOR = 0.1  # c of each relaxation step at λ = 1 against the previous one
+RELAXATION_FACTOR = 0.1  # c of a relaxation repeat against that of the solve before it
 
 
 def lumped_weights(layout, l_e, wire_radius):
@@ -57,7 +57,7 @@ class ViscousStabilization:
     def __init__(self, model, rank, damping, comm):
         lay, kin = model.layout, model.kinematics
         self.damping = float(damping)
-        self.scale = 1.0  # < 1 in the relaxation steps at λ = 1
+        self.scale = 1.0  # < 1 in the relaxation repeats
         self.mpi = comm.tompi4py()
         pos, tan, rot = lumped_weights(lay, kin.l_e, model.wire_radius)
         lo, hi = lay.owned_range(rank)
@@ -129,10 +129,7 @@ class ViscousStabilization:
         return dict(self.stats)
 
     def report(self):
-        return {"stabilization": {"damping": self.damping,
-                                  "largest_force": self.largest_force,
-                                  "last_force": self.stats.get("stabilization_force", 0.0),
-                                  "relaxation_steps": self.relaxation_steps}}
+        return {"stabilization": {"damping": self.damping, **self.checkpoint()}}
 
     def checkpoint(self):
         """The figures for a restart (U_n is the restored state; a relaxation ends within its

@@ -59,13 +59,18 @@ def _tips(rows):
     return np.array([[r[c] for c in cols] for r in rows]), cols
 
 
+def _run_two_ranks(path, out):
+    proc = run_cli(["run", path, "--out", str(out)], ranks=2)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return proc
+
+
 def test_two_ranks_match_serial_and_serial_is_deterministic(tmp_path):
     path = write_scene(tmp_path, multi_beam_scene(tmp_path / "unused"))
     d1, d1b, d2 = tmp_path / "serial", tmp_path / "serial_again", tmp_path / "ranks2"
     assert run_inprocess("run", path, d1) == 0
     assert run_inprocess("run", path, d1b) == 0
-    proc = run_cli(["run", path, "--out", str(d2)], ranks=2)
-    assert proc.returncode == 0, proc.stderr[-3000:]
+    proc = _run_two_ranks(path, d2)
 
     run1, run2 = read_run(d1), read_run(d2)
     assert run1["status"] == run2["status"] == "converged"
@@ -116,8 +121,7 @@ def test_stabilized_and_relaxed_on_two_ranks_matches_the_plain_serial_run(tmp_pa
     d0, d1, d2 = tmp_path / "plain", tmp_path / "serial", tmp_path / "ranks2"
     assert run_inprocess("run", plain, d0) == 0
     assert run_inprocess("run", stab, d1) == 0
-    proc = run_cli(["run", stab, "--out", str(d2)], ranks=2)
-    assert proc.returncode == 0, proc.stderr[-3000:]
+    _run_two_ranks(stab, d2)
     rows0, rows1 = read_monitors(d0), read_monitors(d1)
     tips0, _ = _tips(rows0)
     tips1, _ = _tips(rows1)
