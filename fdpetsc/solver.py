@@ -96,6 +96,35 @@ class StepRecord:
     residual_history: list
 
 
+@dataclass
+class Attempt:
+    """The outcome of solving one increment (``LoadStepper._solve_step``)."""
+    reason: int  # SNES converged reason
+    iterations: int
+    history: list  # |R| of every iteration
+    linear_failure: str = ""  # why the linear solver failed, '' if it did not
+    inadmissible: str = ""  # why the converged state is no valid state, '' if it is
+
+    @property
+    def converged(self):
+        return self.reason > 0 and all(math.isfinite(v) for v in self.history)
+
+    @property
+    def accepted(self):
+        return self.converged and not self.inadmissible
+
+    def why(self):
+        """Why the attempt was not accepted, for the log."""
+        if self.inadmissible:
+            return self.inadmissible
+        if not all(math.isfinite(v) for v in self.history):
+            return "non-finite residual"
+        why = PETSc.SNES.ConvergedReason
+        names = {getattr(why, n): n for n in dir(why) if not n.startswith("_")}
+        name = names.get(self.reason, str(self.reason))
+        return f"{name}: {self.linear_failure}" if self.linear_failure else name
+
+
 _USER_OPTIONS = None
 _APPLIED = []  # the keys the last LoadStepper put into the database
 
@@ -257,9 +286,33 @@ class LoadStepper:
     def _use_new_jacobian(self):
         self.snes.setJacobian(self._jacobian, self.assembler.J)
 
+    def _linear_solve_failure(self):
+        """Why the last linear solve failed ('' if it did not), after making the next
+        factorization start afresh.
+
+        MUMPS keeps the error of a failed factorization (INFOG(1) < 0) in its instance, and
+        PETSc 3.18 then reports every later factorization of the same pattern as failed, even
+        of a regular matrix: after one Newton iterate with a singular tangent every cut would
+        fail at its predictor (non-finite residual at iteration 0). Resetting the PC redoes
+        the analysis. A singular or strongly indefinite tangent shows as INFOG(1) = −8 or −9 (all
+        pivots delayed until the workspace runs out)."""
+        ksp = self.snes.getKSP()
+        if ksp.getConvergedReason() != PETSc.KSP.ConvergedReason.DIVERGED_PCSETUP_FAILED:
+            return ""
+        pc = ksp.getPC()
+        why = "factorization failed"
+        if pc.getType() in ("lu", "cholesky") and pc.getFactorSolverType() == "mumps":
+            why += f", MUMPS INFOG(1) = {pc.getFactorMatrix().getMumpsInfog(1)}"
+        pc.reset()
+        return why
+
     def _solve_increment(self, U, U_n, target):
-        """Tangent predictor from U_n, then SNES; returns (reason, iterations, |R| history)."""
+        """Tangent predictor from U_n, then SNES; the Attempt (without admissibility)."""
         self.assembler.tangent_predictor(U_n, target, self.snes.getKSP(), self._dU)
+        failure = self._linear_solve_failure()
+        if failure:
+            return Attempt(PETSc.SNES.ConvergedReason.DIVERGED_LINEAR_SOLVE, 0, [],
+                           f"tangent predictor: {failure}")
         if self._limited:
             self._limit_predictor(U_n, self._dU)
         U.axpy(1.0, self._dU)
@@ -268,17 +321,17 @@ class LoadStepper:
         with self.problem.timers.section("solve_total"):
             self.snes.solve(None, U)
         history = [float(v) for v in self.snes.getConvergenceHistory()[0]]
-        return self.snes.getConvergedReason(), self.snes.getIterationNumber(), history
+        return Attempt(self.snes.getConvergedReason(), self.snes.getIterationNumber(), history,
+                       self._linear_solve_failure())
 
     def _solve_step(self, U, U_n, target, step):
         """Solve the increment from U_n, again from the start when contact pairs appeared that
-        its search had not seen; (reason, iterations, |R| history, finite, why the converged
-        state is inadmissible or '')."""
-        for attempt in range(MAX_RESOLVES + 1):
-            reason, its, history = self._solve_increment(U, U_n, target)
-            finite = all(math.isfinite(v) for v in history)
-            self.total_iterations += its
-            if not (reason > 0 and finite) or attempt == MAX_RESOLVES:
+        its search had not seen; the last Attempt, with the reason why its converged state
+        is inadmissible if it is."""
+        for retry in range(MAX_RESOLVES + 1):
+            attempt = self._solve_increment(U, U_n, target)
+            self.total_iterations += attempt.iterations
+            if not attempt.converged or retry == MAX_RESOLVES:
                 break
             if self.problem.verify_step(U):
                 break
@@ -287,9 +340,9 @@ class LoadStepper:
             U_n.copy(U)
             if self.problem.begin_retry(U):
                 self._use_new_jacobian()
-        converged = reason > 0 and finite
-        inadmissible = self.problem.inadmissible() if converged else ""
-        return reason, its, history, finite, inadmissible
+        if attempt.converged:
+            attempt.inadmissible = self.problem.inadmissible()
+        return attempt
 
     def _tolerance(self):
         """The convergence test's bound on |R| at the last residual evaluated."""
@@ -322,26 +375,24 @@ class LoadStepper:
             U.copy(U_n)  # the state to fall back on
             saved = stab.rebase(self.assembler.view(U), factor)
             self.assembler.invalidate()
-            reason, its, history, finite, inadmissible = self._solve_step(U, U_n, target, step)
-            its_all += its
-            if not (reason > 0 and finite) or inadmissible:
+            attempt = self._solve_step(U, U_n, target, step)
+            its_all += attempt.iterations
+            if not attempt.accepted:
                 U_n.copy(U)
                 stab.restore_base(saved)
                 self.problem.begin_retry(U)
                 self.assembler.residual(U, self.assembler.F, target)
-                why = inadmissible or ("non-finite residual" if not finite else
-                                       f"SNES reason {int(reason)}")
                 self.log(f"step {step + 1:4d}  λ = {target:.6f}  relaxation {k + 1} (damping × "
-                         f"{factor:.3g}) did not converge ({why}): back to the state with "
-                         f"stabilization force {force:.3e}")
+                         f"{factor:.3g}) did not converge ({attempt.why()}): back to the state "
+                         f"with stabilization force {force:.3e}")
                 factor = math.sqrt(factor)
                 continue
-            history_all += history
+            history_all += attempt.history
             new = stab.force()
             tol = self._tolerance()
             self.log(f"step {step + 1:4d}  λ = {target:.6f}  relaxation {k + 1}: damping "
-                     f"{stab.damping * stab.scale:.3e}, {its} iterations, stabilization force "
-                     f"{force:.3e} → {new:.3e}")
+                     f"{stab.damping * stab.scale:.3e}, {attempt.iterations} iterations, "
+                     f"stabilization force {force:.3e} → {new:.3e}")
             force = new
             factor = max(factor * factor, RELAXATION_FACTOR)  # back towards the full reduction
         if force > tol:
@@ -371,14 +422,13 @@ class LoadStepper:
             if self.problem.begin_step(U, target):
                 self._use_new_jacobian()
             t0 = time.perf_counter()
-            reason, its, history, finite, inadmissible = self._solve_step(U, U_n, target, step)
-            converged = reason > 0 and finite
-            solve_its = its  # how hard the increment was; the relaxation repeats do not count
-            if converged and not inadmissible and self._relaxes(target):
+            attempt = self._solve_step(U, U_n, target, step)
+            its, history = attempt.iterations, attempt.history
+            if attempt.accepted and self._relaxes(target):
                 relax_its, relax_history = self._relax(U, U_n, target, step)
                 its += relax_its
-                history += relax_history
-            if converged and not inadmissible:
+                history = history + relax_history
+            if attempt.accepted:
                 dlam_prev = target - self.lam
                 self.problem.accept_step(U)
                 self.lam = target
@@ -393,7 +443,8 @@ class LoadStepper:
                 for warning in self.problem.step_warnings():
                     self.log(f"step {step:4d}  warning: {warning}")
                 consecutive_cuts = 0
-                if solve_its <= s.easy_iterations:
+                # How hard the increment was: the relaxation repeats do not count.
+                if attempt.iterations <= s.easy_iterations:
                     dlam = min(dlam * s.grow_factor, s.max_step)
                 self.dlam = dlam  # before on_step: a checkpoint written there holds the next Δλ
                 if self.on_step is not None:
@@ -403,12 +454,9 @@ class LoadStepper:
                 self.problem.reject_step()
                 self.total_cuts += 1
                 consecutive_cuts += 1
-                why = PETSc.SNES.ConvergedReason()
-                names = {getattr(why, n): n for n in dir(why) if not n.startswith("_")}
-                reason_name = (inadmissible or names.get(reason, str(reason)) if finite
-                               else "non-finite residual")
+                reason_name = attempt.why()
                 new = dlam * s.cut_factor
-                status = "rejected" if inadmissible else "not converged"
+                status = "rejected" if attempt.inadmissible else "not converged"
                 self.log(f"step {step + 1:4d}  λ = {target:.6f}  {status} ({reason_name}, "
                          f"{its} iterations): cutting Δλ {dlam:.3e} → {new:.3e}")
                 if new < s.min_step or consecutive_cuts > s.max_cuts:

@@ -183,7 +183,7 @@ def test_a_relaxation_repeat_that_fails_is_undone_and_retried_gentler(tmp_path, 
         if stab.scale < 1.0:  # a relaxation repeat
             scales.append(stab.scale)
             if len(scales) == 1:
-                return (PETSc.SNES.ConvergedReason.DIVERGED_MAX_IT, 0, [1.0], True, "")
+                return solver.Attempt(PETSc.SNES.ConvergedReason.DIVERGED_MAX_IT, 0, [1.0])
         return original(self, U, U_n, target, step)
 
     monkeypatch.setattr(solver.LoadStepper, "_solve_step", solve_step)

@@ -13,7 +13,7 @@ import meshio
 import numpy as np
 import pytest
 
-from tests.conftest import read_monitors, run_cli, run_inprocess, write_scene
+from tests.conftest import read_monitors, read_run, run_cli, run_inprocess, write_scene
 from tests.contact.test_contact_term import R, crossing_beams
 from tests.hard._outcome import assert_clean_stop, assert_converged_or_clean_stop, read_steps
 from tests.hard.test_huge_increment_crossing import assert_not_crossed, scene
@@ -34,6 +34,39 @@ def test_cut_steps_recover_the_uncut_solution(tmp_path):
     assert max(r["newton_iterations"] for r in rows) <= 4
     assert run_inprocess("run", write_scene(tmp_path / "full", scene(40 * R, 1.0e5))) == 0
     full = read_monitors(tmp_path / "full" / "out")[-1]
+    for k in ("fa.z", "fb.z", "ra.z", "rb.z"):
+        assert rows[-1][k] == pytest.approx(full[k], rel=1e-6), k
+
+
+def test_a_failed_factorization_is_a_cut_not_the_end_of_the_run(tmp_path, monkeypatch, capsys):
+    """One Newton iterate gets a singular tangent (zeroed, as at a wild iterate of the coarse
+    tensile braid on CI): MUMPS fails (INFOG(1) = −8 or −9: every pivot delayed until the workspace runs out), the attempt is cut, and the next one
+    must factor again. Without resetting the PC every later factorization reports the old
+    failure and all cuts fail at their predictor."""
+    from fdpetsc import solver
+
+    calls = []
+    original = solver.LoadStepper._jacobian
+
+    def jacobian(self, snes, X, J, P):
+        original(self, snes, X, J, P)
+        calls.append(1)
+        if len(calls) == 3:
+            P.zeroEntries()
+
+    monkeypatch.setattr(solver.LoadStepper, "_jacobian", jacobian)
+    (tmp_path / "failing").mkdir()
+    code = run_inprocess("run", write_scene(tmp_path / "failing", scene(40 * R, 1.0e5)))
+    log = capsys.readouterr().out
+    assert code == 0, log
+    assert "not converged (DIVERGED_LINEAR_SOLVE: factorization failed, MUMPS INFOG(1) = -" in log
+    run = read_run(tmp_path / "failing" / "out")
+    assert run["cut_steps"] == 1
+    monkeypatch.undo()
+    (tmp_path / "full").mkdir()
+    assert run_inprocess("run", write_scene(tmp_path / "full", scene(40 * R, 1.0e5))) == 0
+    full = read_monitors(tmp_path / "full" / "out")[-1]
+    rows = read_monitors(tmp_path / "failing" / "out")
     for k in ("fa.z", "fb.z", "ra.z", "rb.z"):
         assert rows[-1][k] == pytest.approx(full[k], rel=1e-6), k
 
