@@ -108,6 +108,15 @@ def _per_element(c, ne):
     return _f64(np.broadcast_to(c, (ne, 3)))
 
 
+def _reference(Gamma0, K0, ne, rules):
+    """Γ0 and K0 as the kernels read them; their points must be the rule's (the kernels do
+    not check bounds: a K0 of fewer points than the rule would be read past its end)."""
+    for name, a, n in (("Gamma0", Gamma0, rules.n_force), ("K0", K0, rules.n_moment)):
+        if np.shape(a) != (ne, n, 3):
+            raise ValueError(f"{name} has shape {np.shape(a)}, the rule needs ({ne}, {n}, 3)")
+    return _f64(Gamma0), _f64(K0)
+
+
 def reference_strains(xt_ref, qn_ref, l_e, rules):
     """Γ0 = Λ0ᵀ r0' (ne, nF, 3) and K0 = Tᵀ(Ψ0)Ψ0' (ne, nM, 3) of the reference state (ψ = 0)."""
     xt_ref = _f64(xt_ref)
@@ -123,7 +132,7 @@ def strains(xt, psi, qn, l_e, Gamma0, K0, rules):
     ne = xt.shape[0]
     gam = np.empty((ne, rules.n_force, 3))
     kap = np.empty((ne, rules.n_moment, 3))
-    _kernels.strains(xt, _f64(psi), _f64(qn), _f64(l_e), _f64(Gamma0), _f64(K0),
+    _kernels.strains(xt, _f64(psi), _f64(qn), _f64(l_e), *_reference(Gamma0, K0, ne, rules),
                      rules.xi_force, rules.xi_moment, gam, kap)
     return gam, kap
 
@@ -133,7 +142,7 @@ def energy(xt, psi, qn, l_e, Gamma0, K0, CF, CM, rules):
     xt = _f64(xt)
     ne = xt.shape[0]
     out = np.empty(ne)
-    _kernels.energy(xt, _f64(psi), _f64(qn), _f64(l_e), _f64(Gamma0), _f64(K0),
+    _kernels.energy(xt, _f64(psi), _f64(qn), _f64(l_e), *_reference(Gamma0, K0, ne, rules),
                     _per_element(CF, ne), _per_element(CM, ne), rules.xi_force,
                     rules.w_force, rules.xi_moment, rules.w_moment, out)
     return out
@@ -153,8 +162,9 @@ def internal_force_and_tangent(xt, psi, qn, l_e, Gamma0, K0, CF, CM, rules, f_ou
         f_out = np.empty((ne, 21))
     if K_out is None:
         K_out = np.empty((ne, 21, 21))
-    _kernels.force_and_tangent(xt, _f64(psi), _f64(qn), _f64(l_e), _f64(Gamma0), _f64(K0),
-                               _per_element(CF, ne), _per_element(CM, ne), rules.xi_force,
+    _kernels.force_and_tangent(xt, _f64(psi), _f64(qn), _f64(l_e),
+                               *_reference(Gamma0, K0, ne, rules), _per_element(CF, ne),
+                               _per_element(CM, ne), rules.xi_force,
                                rules.w_force, rules.xi_moment, rules.w_moment, f_out, K_out)
     return f_out, K_out
 

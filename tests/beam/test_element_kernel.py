@@ -212,10 +212,10 @@ def test_objectivity(state):
     s_r = element.strains(xt_r[None], psi_r[None], qn_r[None], *args)
     for a, b in zip(s, s_r):
         assert np.abs(a - b).max() < 1e-12
-    assert pi(xt_r, psi_r, qn_r, le, g0, k0) == pytest.approx(pi(xt, psi, qn, le, g0, k0),
-                                                                rel=1e-12, abs=1e-14)
-    f, _ = evaluate(xt, psi, qn, le, g0, k0)
-    f_r, _ = evaluate(xt_r, psi_r, qn_r, le, g0, k0)
+    assert pi(xt_r, psi_r, qn_r, le, g0, k0, rules) == pytest.approx(
+        pi(xt, psi, qn, le, g0, k0, rules), rel=1e-12, abs=1e-14)
+    f, _ = evaluate(xt, psi, qn, le, g0, k0, rules)
+    f_r, _ = evaluate(xt_r, psi_r, qn_r, le, g0, k0, rules)
     scale = np.abs(f).max() + 1e-30
     assert np.abs(f_r.reshape(7, 3) - f.reshape(7, 3) @ Rm.T).max() < 1e-11 * scale
 
