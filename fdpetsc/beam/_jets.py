@@ -11,6 +11,11 @@ Arithmetic propagates value, gradient and Hessian exactly (up to rounding), so t
 a composite map is obtained without symbolic differentiation. Kernels write into
 preallocated output jets; an output must not alias an input of the same call.
 
+Support: ``axpy``, ``fma``, ``mul`` and ``apply`` take the range lo ≤ k < hi of the variables
+their operands depend on (default: all 9) and update only those derivatives. A nodal triad
+depends on its node's 3 coordinates alone: its jets cost a fifth of full ones. The entries
+outside the range must be zero in the output (they are not touched).
+
 Scalar functions are evaluated as functions of x = φ² (or y = 1 − w²), which are smooth jets
 even at ψ = 0 where φ = |ψ| is not differentiable: near the singular point each function
 is a truncated power series, elsewhere its closed form.
@@ -46,46 +51,51 @@ def seed(value, k, out):
 
 
 @nb.njit(cache=True)
-def axpy(s, a, out):
+def axpy(s, a, out, lo=0, hi=NV):
     """out += s a (s a float)."""
-    for i in range(NJ):
-        out[i] += s * a[i]
+    out[0] += s * a[0]
+    for i in range(lo, hi):
+        out[_G + i] += s * a[_G + i]
+        row = _H + NV * i
+        for j in range(i, hi):
+            out[row + j] += s * a[row + j]
 
 
 @nb.njit(cache=True)
-def fma(s, a, b, out):
+def fma(s, a, b, out, lo=0, hi=NV):
     """out += s (a b): product rule for value, gradient and Hessian."""
     a0 = a[0]
     b0 = b[0]
     out[0] += s * a0 * b0
-    for i in range(NV):
+    for i in range(lo, hi):
         out[_G + i] += s * (a0 * b[_G + i] + b0 * a[_G + i])
-    for i in range(NV):
+    for i in range(lo, hi):
         ai = a[_G + i]
         bi = b[_G + i]
         row = _H + NV * i
-        for j in range(i, NV):
+        for j in range(i, hi):
             out[row + j] += s * (a0 * b[row + j] + b0 * a[row + j]
                                  + ai * b[_G + j] + bi * a[_G + j])
 
 
 @nb.njit(cache=True)
-def mul(a, b, out):
+def mul(a, b, out, lo=0, hi=NV):
     """out = a b."""
     out[:] = 0.0
-    fma(1.0, a, b, out)
+    fma(1.0, a, b, out, lo, hi)
 
 
 @nb.njit(cache=True)
-def apply(f0, f1, f2, a, out):
+def apply(f0, f1, f2, a, out, lo=0, hi=NV):
     """out = f(a) given f(a0), f'(a0), f''(a0): chain rule to second order."""
+    out[:] = 0.0
     out[0] = f0
-    for i in range(NV):
+    for i in range(lo, hi):
         out[_G + i] = f1 * a[_G + i]
-    for i in range(NV):
+    for i in range(lo, hi):
         ai = f2 * a[_G + i]
         row = _H + NV * i
-        for j in range(i, NV):
+        for j in range(i, hi):
             out[row + j] = f1 * a[row + j] + ai * a[_G + j]
 
 

@@ -1,7 +1,8 @@
 """Numba kernels of the Simo–Reissner beam element (3 nodes, Hermite centerline).
 
 Rotation sub-map, evaluated with second-order jets (``_jets``) over the 9 rotational
-coordinates ψ = (ψ_a, ψ_b, ψ_m):
+coordinates ψ_a, ψ_m, ψ_b (in this order, so that the jets of Ψ_a and Ψ_b each depend on a
+contiguous range of 6, and those of a nodal triad on its node's 3):
 
     q_k = quat(exp ψ_k) ⊗ q_n,k                     nodal triads Λ_k = exp(ψ_k) Λ_n,k
     q_r = q_m,  Ψ_k = log(q_r* ⊗ q_k)  (k = a, b)   local rotation vectors, Ψ_m = 0
@@ -23,7 +24,9 @@ from . import _jets as J
 from ._hermite import CENTERLINE_DOFS, shape
 
 NJ = J.NJ
-ROTATION_DOFS = np.array([3, 4, 5, 12, 13, 14, 18, 19, 20], dtype=np.int64)
+# The element DOFs of the jets' variables (ψ_a, ψ_m, ψ_b); ``psi`` arrays are (ψ_a, ψ_b, ψ_m).
+ROTATION_DOFS = np.array([3, 4, 5, 18, 19, 20, 12, 13, 14], dtype=np.int64)
+_FIRST_VARIABLE = (0, 6, 3)  # of node a, b, m (the order of psi and qn)
 
 # Slots of the per-batch scratch array of jets (rows of a (_N_SCRATCH, NJ) array).
 _P = 0        # 9 seeds ψ
@@ -47,10 +50,10 @@ _N_SCRATCH = 61
 
 
 @nb.njit(cache=True)
-def _dot(a, b, out):
+def _dot(a, b, out, lo=0, hi=J.NV):
     J.zero(out)
     for i in range(3):
-        J.fma(1.0, a[i], b[i], out)
+        J.fma(1.0, a[i], b[i], out, lo, hi)
 
 
 @nb.njit(cache=True)
@@ -64,51 +67,51 @@ def _cross(a, b, out):
 
 
 @nb.njit(cache=True)
-def _quat_exp(v, x, cj, sj, out):
+def _quat_exp(v, x, cj, sj, out, lo=0, hi=J.NV):
     """out = quat(exp v) = (C(x), S(x) v), x = v·v; smooth at v = 0."""
-    _dot(v, v, x)
+    _dot(v, v, x, lo, hi)
     c0, c1, c2 = J.cos_half(x[0])
     s0, s1, s2 = J.sin_half(x[0])
-    J.apply(c0, c1, c2, x, out[0])
-    J.apply(s0, s1, s2, x, sj)
+    J.apply(c0, c1, c2, x, out[0], lo, hi)
+    J.apply(s0, s1, s2, x, sj, lo, hi)
     for i in range(3):
-        J.mul(sj, v[i], out[1 + i])
+        J.mul(sj, v[i], out[1 + i], lo, hi)
 
 
 @nb.njit(cache=True)
-def _qmul(p, q, out):
+def _qmul(p, q, out, lo=0, hi=J.NV):
     """out = p ⊗ q for jet quaternions: (p_w q_w − p_v·q_v, p_w q_v + q_w p_v + p_v × q_v)."""
     for i in range(4):
         J.zero(out[i])
-    J.fma(1.0, p[0], q[0], out[0])
+    J.fma(1.0, p[0], q[0], out[0], lo, hi)
     for i in range(3):
-        J.fma(-1.0, p[1 + i], q[1 + i], out[0])
+        J.fma(-1.0, p[1 + i], q[1 + i], out[0], lo, hi)
         j = (i + 1) % 3
         k = (i + 2) % 3
-        J.fma(1.0, p[0], q[1 + i], out[1 + i])
-        J.fma(1.0, q[0], p[1 + i], out[1 + i])
-        J.fma(1.0, p[1 + j], q[1 + k], out[1 + i])
-        J.fma(-1.0, p[1 + k], q[1 + j], out[1 + i])
+        J.fma(1.0, p[0], q[1 + i], out[1 + i], lo, hi)
+        J.fma(1.0, q[0], p[1 + i], out[1 + i], lo, hi)
+        J.fma(1.0, p[1 + j], q[1 + k], out[1 + i], lo, hi)
+        J.fma(-1.0, p[1 + k], q[1 + j], out[1 + i], lo, hi)
 
 
 @nb.njit(cache=True)
-def _qmul_const(p, c, out):
+def _qmul_const(p, c, out, lo=0, hi=J.NV):
     """out = p ⊗ c with c a constant quaternion (4,)."""
     for i in range(4):
         J.zero(out[i])
-    J.axpy(c[0], p[0], out[0])
+    J.axpy(c[0], p[0], out[0], lo, hi)
     for i in range(3):
-        J.axpy(-c[1 + i], p[1 + i], out[0])
+        J.axpy(-c[1 + i], p[1 + i], out[0], lo, hi)
         j = (i + 1) % 3
         k = (i + 2) % 3
-        J.axpy(c[1 + i], p[0], out[1 + i])
-        J.axpy(c[0], p[1 + i], out[1 + i])
-        J.axpy(c[1 + k], p[1 + j], out[1 + i])
-        J.axpy(-c[1 + j], p[1 + k], out[1 + i])
+        J.axpy(c[1 + i], p[0], out[1 + i], lo, hi)
+        J.axpy(c[0], p[1 + i], out[1 + i], lo, hi)
+        J.axpy(c[1 + k], p[1 + j], out[1 + i], lo, hi)
+        J.axpy(-c[1 + j], p[1 + k], out[1 + i], lo, hi)
 
 
 @nb.njit(cache=True)
-def _quat_to_matrix(q, R):
+def _quat_to_matrix(q, R, lo=0, hi=J.NV):
     """R[3i+j] = Λ_ij of the unit jet quaternion q (directors are the columns of Λ)."""
     w, x, y, z = q[0], q[1], q[2], q[3]
     for i in range(9):
@@ -118,56 +121,73 @@ def _quat_to_matrix(q, R):
         R[4 * i][0] = 1.0
         j = (i + 1) % 3
         k = (i + 2) % 3
-        J.fma(-2.0, q[1 + j], q[1 + j], R[4 * i])
-        J.fma(-2.0, q[1 + k], q[1 + k], R[4 * i])
-    J.fma(2.0, x, y, R[1])
-    J.fma(-2.0, w, z, R[1])
-    J.fma(2.0, x, z, R[2])
-    J.fma(2.0, w, y, R[2])
-    J.fma(2.0, x, y, R[3])
-    J.fma(2.0, w, z, R[3])
-    J.fma(2.0, y, z, R[5])
-    J.fma(-2.0, w, x, R[5])
-    J.fma(2.0, x, z, R[6])
-    J.fma(-2.0, w, y, R[6])
-    J.fma(2.0, y, z, R[7])
-    J.fma(2.0, w, x, R[7])
+        J.fma(-2.0, q[1 + j], q[1 + j], R[4 * i], lo, hi)
+        J.fma(-2.0, q[1 + k], q[1 + k], R[4 * i], lo, hi)
+    J.fma(2.0, x, y, R[1], lo, hi)
+    J.fma(-2.0, w, z, R[1], lo, hi)
+    J.fma(2.0, x, z, R[2], lo, hi)
+    J.fma(2.0, w, y, R[2], lo, hi)
+    J.fma(2.0, x, y, R[3], lo, hi)
+    J.fma(2.0, w, z, R[3], lo, hi)
+    J.fma(2.0, y, z, R[5], lo, hi)
+    J.fma(-2.0, w, x, R[5], lo, hi)
+    J.fma(2.0, x, z, R[6], lo, hi)
+    J.fma(-2.0, w, y, R[6], lo, hi)
+    J.fma(2.0, y, z, R[7], lo, hi)
+    J.fma(2.0, w, x, R[7], lo, hi)
+
+
+@nb.njit(cache=True)
+def _force_point_variables(xi):
+    """The variables Λ(ξ) depends on: at ξ = −1, 0, 1 it is the triad of node a, m or b."""
+    if xi == -1.0:
+        return 0, 3
+    if xi == 0.0:
+        return 3, 6
+    if xi == 1.0:
+        return 6, 9
+    return 0, J.NV
 
 
 @nb.njit(cache=True)
 def rotation_jets(psi, qn, l_e, xi_f, xi_m, S, lam, kap):
     """Jets of Λ(ξ_g) at the force points (lam (nF, 9, NJ), row-major Λ_ij) and of the raw
     curvature Tᵀ(Ψ)Ψ' at the moment points (kap (nM, 3, NJ)); S is the scratch array."""
-    for k in range(9):
-        J.seed(psi[k], k, S[_P + k])
     for k in range(3):
-        _quat_exp(S[_P + 3 * k:_P + 3 * k + 3], S[_X], S[_CJ], S[_SJ], S[_E:_E + 4])
-        _qmul_const(S[_E:_E + 4], qn[k], S[_Q + 4 * k:_Q + 4 * k + 4])
+        for c in range(3):
+            J.seed(psi[3 * k + c], _FIRST_VARIABLE[k] + c, S[_P + 3 * k + c])
+    for k in range(3):  # q_k depends on ψ_k alone: jets over its 3 coordinates
+        lo = _FIRST_VARIABLE[k]
+        hi = lo + 3
+        _quat_exp(S[_P + 3 * k:_P + 3 * k + 3], S[_X], S[_CJ], S[_SJ], S[_E:_E + 4], lo, hi)
+        _qmul_const(S[_E:_E + 4], qn[k], S[_Q + 4 * k:_Q + 4 * k + 4], lo, hi)
     qr = S[_Q + 8:_Q + 12]
     S[_QC:_QC + 4] = qr
     for i in range(1, 4):
         S[_QC + i] *= -1.0
-    for k in range(2):
+    for k in range(2):  # Ψ_a depends on ψ_a, ψ_m (variables 0–5), Ψ_b on ψ_m, ψ_b (3–8)
+        lo, hi = 3 * k, 3 * k + 6
         loc = S[_L:_L + 4]
-        _qmul(S[_QC:_QC + 4], S[_Q + 4 * k:_Q + 4 * k + 4], loc)
+        _qmul(S[_QC:_QC + 4], S[_Q + 4 * k:_Q + 4 * k + 4], loc, lo, hi)
         # q and −q are the same triad; the log's branch |Ψ| ≤ π needs w ≥ 0.
         if loc[0, 0] < 0.0:
             loc *= -1.0
         h0, h1, h2 = J.log_factor(min(loc[0, 0], 1.0))
-        J.apply(h0, h1, h2, loc[0], S[_HJ])
+        J.apply(h0, h1, h2, loc[0], S[_HJ], lo, hi)
         for i in range(3):
-            J.mul(S[_HJ], loc[1 + i], S[_PSI + 3 * k + i])
+            J.mul(S[_HJ], loc[1 + i], S[_PSI + 3 * k + i], lo, hi)
     ps = S[_PS:_PS + 3]
     dps = S[_DPS:_DPS + 3]
     for g in range(xi_f.shape[0]):
         # At ξ = −1, 0, 1 (the default Gauss–Lobatto force points) Ψ(ξ) is Ψ_a, 0, Ψ_b, so
         # Λ(ξ) = Λ_r exp(Ψ(ξ)) is the nodal triad Λ_a, Λ_r, Λ_b (q or −q: the same Λ).
+        lo, hi = _force_point_variables(xi_f[g])
         if xi_f[g] == -1.0:
-            _quat_to_matrix(S[_Q:_Q + 4], lam[g])
+            _quat_to_matrix(S[_Q:_Q + 4], lam[g], lo, hi)
         elif xi_f[g] == 1.0:
-            _quat_to_matrix(S[_Q + 4:_Q + 8], lam[g])
+            _quat_to_matrix(S[_Q + 4:_Q + 8], lam[g], lo, hi)
         elif xi_f[g] == 0.0:
-            _quat_to_matrix(qr, lam[g])
+            _quat_to_matrix(qr, lam[g], lo, hi)
         else:
             _interpolate(xi_f[g], l_e, S, ps, dps)
             _quat_exp(ps, S[_X], S[_CJ], S[_SJ], S[_E:_E + 4])
@@ -203,10 +223,10 @@ def _interpolate(xi, l_e, S, ps, dps):
     for i in range(3):
         J.zero(ps[i])
         J.zero(dps[i])
-        J.axpy(la, S[_PSI + i], ps[i])
-        J.axpy(lb, S[_PSI + 3 + i], ps[i])
-        J.axpy(dla, S[_PSI + i], dps[i])
-        J.axpy(dlb, S[_PSI + 3 + i], dps[i])
+        J.axpy(la, S[_PSI + i], ps[i], 0, 6)
+        J.axpy(lb, S[_PSI + 3 + i], ps[i], 3, 9)
+        J.axpy(dla, S[_PSI + i], dps[i], 0, 6)
+        J.axpy(dlb, S[_PSI + 3 + i], dps[i], 3, 9)
 
 
 @nb.njit(cache=True)
@@ -222,12 +242,12 @@ def _tangent_weights(xt, l_e, xi):
 
 
 @nb.njit(cache=True)
-def _gamma(lam_g, rp, g0, gam):
-    """Jets Γ_i = Σ_j Λ_ji r'_j − Γ0_i."""
+def _gamma(lam_g, rp, g0, gam, lo=0, hi=J.NV):
+    """Jets Γ_i = Σ_j Λ_ji r'_j − Γ0_i (Λ depending on the variables lo … hi − 1)."""
     for i in range(3):
         J.zero(gam[i])
         for j in range(3):
-            J.axpy(rp[j], lam_g[3 * j + i], gam[i])
+            J.axpy(rp[j], lam_g[3 * j + i], gam[i], lo, hi)
         gam[i, 0] -= g0[i]
 
 
@@ -262,7 +282,8 @@ def force_and_tangent(xt, psi, qn, l_e, gamma0, kappa0, cf, cm, xi_f, w_f, xi_m,
         for g in range(xi_f.shape[0]):
             wh = w_f[g] * 0.5 * le
             b, rp = _tangent_weights(xt[e], le, xi_f[g])
-            _gamma(lam[g], rp, gamma0[e, g], gam)
+            lo, hi = _force_point_variables(xi_f[g])
+            _gamma(lam[g], rp, gamma0[e, g], gam, lo, hi)
             for i in range(3):
                 n[i] = cf[e, i] * gam[i, 0]
                 for j in range(3):
@@ -281,7 +302,7 @@ def force_and_tangent(xt, psi, qn, l_e, gamma0, kappa0, cf, cm, xi_f, w_f, xi_m,
                     for k in range(4):
                         for k2 in range(4):
                             kpp[3 * k + c, 3 * k2 + d] += wh * b[k] * b[k2] * lcl
-            for al in range(9):
+            for al in range(lo, hi):
                 dg = 0.0
                 for i in range(3):
                     dg += n[i] * gam[i, 1 + al]
@@ -293,7 +314,7 @@ def force_and_tangent(xt, psi, qn, l_e, gamma0, kappa0, cf, cm, xi_f, w_f, xi_m,
                         v += lam_v[c, i] * cf[e, i] * gam[i, 1 + al] + n[i] * lam[g, 3 * c + i, 1 + al]
                     for k in range(4):
                         kpr[3 * k + c, al] += wh * b[k] * v
-                for be in range(9):
+                for be in range(lo, hi):
                     v = 0.0
                     for i in range(3):
                         v += (cf[e, i] * gam[i, 1 + al] * gam[i, 1 + be]
