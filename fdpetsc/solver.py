@@ -71,6 +71,11 @@ def solver_options(settings, symmetric):
     return opts
 
 
+# MUMPS errors that mean "workspace too small, increase ICNTL(14)" (MUMPS users' guide, INFOG(1)):
+# −8/−9 integer/real workspace of the factorization, −11/−12/−14/−15 of the solve and
+# refinement, −17/−20 MPI send/receive buffers.
+MUMPS_WORKSPACE_ERRORS = (-8, -9, -11, -12, -14, -15, -17, -20)
+MAX_WORKSPACE_PERCENT = 1000  # ICNTL(14) is raised by doubling up to this
 DIVERGENCE_FACTOR = 1.0e8  # |R| above this multiple of the increment's first residual: diverged
 MAX_RESOLVES = 5  # re-solves of one step for contact pairs found only at its converged state
 
@@ -138,6 +143,14 @@ def _user_options():
     return _USER_OPTIONS
 
 
+def _set_option(key, value):
+    """Put ``key`` into the database for the rest of this run (the next LoadStepper removes
+    it, unless the user gave it)."""
+    PETSc.Options().setValue(key, str(value))
+    if key not in _user_options() and key not in _APPLIED:
+        _APPLIED.append(key)
+
+
 def _apply_scene_options(options):
     """Put ``options`` into the database where the user did not give them, after removing
     those of the previous LoadStepper: several runs in one process must not inherit each
@@ -188,6 +201,7 @@ class LoadStepper:
         self.snes = snes
         self.total_iterations = 0
         self.total_cuts = 0
+        self.workspace_raises = 0  # ICNTL(14) doublings after MUMPS ran out of workspace
         self.steps_done = 0
         self.dlam = 1.0 / settings.steps  # the next increment Δλ
 
@@ -288,28 +302,42 @@ class LoadStepper:
 
     def _linear_solve_failure(self):
         """Why the last linear solve failed ('' if it did not), after making the next
-        factorization start afresh.
+        factorization start afresh, with more workspace if MUMPS ran out of it.
 
         MUMPS keeps the error of a failed factorization (INFOG(1) < 0) in its instance, and
         PETSc 3.18 then reports every later factorization of the same pattern as failed, even
         of a regular matrix: after one Newton iterate with a singular tangent every cut would
         fail at its predictor (non-finite residual at iteration 0). Resetting the PC redoes
-        the analysis. A singular or strongly indefinite tangent shows as INFOG(1) = −8 or −9 (all
-        pivots delayed until the workspace runs out)."""
+        the analysis. Pivots that LDLᵀ delays beyond the analysis' estimate exhaust the
+        workspace (INFOG(1) = −8 or −9: a singular tangent delays them all, a regular one
+        after the Jacobian pattern grew may too): ICNTL(14), the workspace's margin over the
+        estimate in percent, is then doubled for the factorizations that follow."""
         ksp = self.snes.getKSP()
         if ksp.getConvergedReason() != PETSc.KSP.ConvergedReason.DIVERGED_PCSETUP_FAILED:
             return ""
         pc = ksp.getPC()
         why = "factorization failed"
         if pc.getType() in ("lu", "cholesky") and pc.getFactorSolverType() == "mumps":
-            why += f", MUMPS INFOG(1) = {pc.getFactorMatrix().getMumpsInfog(1)}"
+            factor = pc.getFactorMatrix()
+            error, percent = factor.getMumpsInfog(1), factor.getMumpsIcntl(14)
+            why += f", MUMPS INFOG(1) = {error}"
+            if error in MUMPS_WORKSPACE_ERRORS and percent < MAX_WORKSPACE_PERCENT:
+                raised = min(2 * max(percent, 10), MAX_WORKSPACE_PERCENT)
+                _set_option("mat_mumps_icntl_14", raised)
+                why += f" (workspace: ICNTL(14) {percent} → {raised} %)"
+                self.workspace_raises += 1
         pc.reset()
         return why
 
     def _solve_increment(self, U, U_n, target):
         """Tangent predictor from U_n, then SNES; the Attempt (without admissibility)."""
+        raises = self.workspace_raises
         self.assembler.tangent_predictor(U_n, target, self.snes.getKSP(), self._dU)
         failure = self._linear_solve_failure()
+        if failure and self.workspace_raises > raises:  # the same matrix, more workspace
+            self.log(f"tangent predictor at λ = {target:.6f}: {failure}; factoring again")
+            self.assembler.tangent_predictor(U_n, target, self.snes.getKSP(), self._dU)
+            failure = self._linear_solve_failure()
         if failure:
             return Attempt(PETSc.SNES.ConvergedReason.DIVERGED_LINEAR_SOLVE, 0, [],
                            f"tangent predictor: {failure}")

@@ -8,6 +8,7 @@ the increment in which contact starts can never converge above ``min_step``: exi
 converged step (results.h5, monitors.csv, the VTU files) stays readable.
 """
 import os
+import re
 
 import meshio
 import numpy as np
@@ -38,37 +39,68 @@ def test_cut_steps_recover_the_uncut_solution(tmp_path):
         assert rows[-1][k] == pytest.approx(full[k], rel=1e-6), k
 
 
-def test_a_failed_factorization_is_a_cut_not_the_end_of_the_run(tmp_path, monkeypatch, capsys):
-    """One Newton iterate gets a singular tangent (zeroed, as at a wild iterate of the coarse
-    tensile braid on CI): MUMPS fails (INFOG(1) = −8 or −9: every pivot delayed until the workspace runs out), the attempt is cut, and the next one
-    must factor again. Without resetting the PC every later factorization reports the old
-    failure and all cuts fail at their predictor."""
-    from fdpetsc import solver
+def run_with_zeroed_jacobians(tmp_path, monkeypatch, method, calls_zeroed):
+    """The crossing beams of ``scene(40 R, 1e5)`` with the Jacobian zeroed (singular: MUMPS
+    delays every pivot until its workspace runs out) at the given calls of ``method``;
+    (exit status, log, run.json, last monitor row)."""
+    import io
+    from contextlib import redirect_stdout
+
+    from fdpetsc import assembly
 
     calls = []
-    original = solver.LoadStepper._jacobian
+    original = getattr(assembly.Assembler, method)
 
-    def jacobian(self, snes, X, J, P):
-        original(self, snes, X, J, P)
+    def zeroing(self, X, J, lam, *args):
+        original(self, X, J, lam, *args)
         calls.append(1)
-        if len(calls) == 3:
-            P.zeroEntries()
+        if len(calls) in calls_zeroed:
+            J.zeroEntries()
 
-    monkeypatch.setattr(solver.LoadStepper, "_jacobian", jacobian)
+    monkeypatch.setattr(assembly.Assembler, method, zeroing)
     (tmp_path / "failing").mkdir()
-    code = run_inprocess("run", write_scene(tmp_path / "failing", scene(40 * R, 1.0e5)))
-    log = capsys.readouterr().out
-    assert code == 0, log
-    assert "not converged (DIVERGED_LINEAR_SOLVE: factorization failed, MUMPS INFOG(1) = -" in log
-    run = read_run(tmp_path / "failing" / "out")
-    assert run["cut_steps"] == 1
+    log = io.StringIO()
+    with redirect_stdout(log):
+        code = run_inprocess("run", write_scene(tmp_path / "failing", scene(40 * R, 1.0e5)))
     monkeypatch.undo()
+    out = tmp_path / "failing" / "out"
+    return code, log.getvalue(), read_run(out), read_monitors(out)[-1]
+
+
+def uncut_end_state(tmp_path):
     (tmp_path / "full").mkdir()
     assert run_inprocess("run", write_scene(tmp_path / "full", scene(40 * R, 1.0e5))) == 0
-    full = read_monitors(tmp_path / "full" / "out")[-1]
-    rows = read_monitors(tmp_path / "failing" / "out")
+    return read_monitors(tmp_path / "full" / "out")[-1]
+
+
+def test_a_failed_factorization_is_a_cut_not_the_end_of_the_run(tmp_path, monkeypatch):
+    """One Newton iterate gets a singular tangent (as at a wild iterate of the coarse
+    tensile braid on CI): MUMPS fails (INFOG(1) = −8 or −9, workspace exhausted), the
+    attempt is cut, the workspace margin ICNTL(14) doubled, and the next attempt must
+    factor again. Without resetting the PC every later factorization reports the old
+    failure and all cuts fail at their predictor."""
+    code, log, run, last = run_with_zeroed_jacobians(tmp_path, monkeypatch, "jacobian", {2})
+    assert code == 0, log
+    assert re.search(r"not converged \(DIVERGED_LINEAR_SOLVE: factorization failed, MUMPS "
+                     r"INFOG\(1\) = -[89] \(workspace: ICNTL\(14\) (\d+) → (\d+) %\)", log), log
+    assert run["cut_steps"] == 1
+    full = uncut_end_state(tmp_path)
     for k in ("fa.z", "fb.z", "ra.z", "rb.z"):
-        assert rows[-1][k] == pytest.approx(full[k], rel=1e-6), k
+        assert last[k] == pytest.approx(full[k], rel=1e-6), k
+
+
+def test_a_predictor_out_of_workspace_is_factored_again(tmp_path, monkeypatch):
+    """The first step's tangent predictor fails for want of workspace: it is factored again
+    with twice the workspace margin at once, the step needs no cut."""
+    code, log, run, last = run_with_zeroed_jacobians(tmp_path, monkeypatch, "raw_jacobian", {1})
+    assert code == 0, log
+    m = re.search(r"tangent predictor at λ = 1.000000: factorization failed, MUMPS INFOG\(1\) = "
+                  r"-[89] \(workspace: ICNTL\(14\) (\d+) → (\d+) %\); factoring again", log)
+    assert m and int(m.group(2)) == 2 * int(m.group(1)), log
+    assert run["cut_steps"] == 0
+    full = uncut_end_state(tmp_path)
+    for k in ("fa.z", "fb.z", "ra.z", "rb.z"):
+        assert last[k] == pytest.approx(full[k], rel=1e-6), k
 
 
 def hopeless_scene(out):
