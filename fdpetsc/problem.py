@@ -209,14 +209,15 @@ class Problem:
         parts = mpi.allgather((self.owned_nodes, kin.Qn[self.owned_nodes]))
         for nodes, q in parts:
             kin.Qn[nodes] = q
+        view = self.assembler.view(U)
         for t in self.terms:
             if hasattr(t, "accept_step"):
-                t.accept_step()
+                t.accept_step(view)
         if self.stabilization is not None:
             # The fields written for this step evaluate the residual again: with the reference
             # at the re-based state r_S vanishes there, and the free DOFs show the physics
             # residual (the drag the step carried) instead of a stale c M (U − U_n).
-            self.stabilization.begin_step(self.assembler.view(U), self.lam)
+            self.stabilization.begin_step(view, self.lam)
 
     def reject_step(self):
         self.assembler.invalidate()

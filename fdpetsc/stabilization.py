@@ -120,7 +120,7 @@ class ViscousStabilization:
         """‖c M (U − U_n)‖ at the last evaluation (collective)."""
         return float(np.sqrt(self.mpi.allreduce(self._force2)))
 
-    def accept_step(self):
+    def accept_step(self, view):
         f = self.force()
         self.largest_force = max(self.largest_force, f)
         self.stats = {"stabilization_force": f}

@@ -190,27 +190,37 @@ def last_in_wire(wire):
 
 
 @nb.njit(cache=True)
-def _max_disp(xt_now, xt_start, l_e):
-    u = 0.0
+def _element_displacements(xt_now, xt_start, l_e, out):
     for e in range(xt_now.shape[0]):
         P = _control_points(xt_now[e], l_e[e]) - _control_points(xt_start[e], l_e[e])
+        u = 0.0
         for k in range(4):
             u = max(u, np.sqrt(P[k, 0] ** 2 + P[k, 1] ** 2 + P[k, 2] ** 2))
-    return u
+        out[e] = u
 
 
-def max_displacement(xt_now, xt_start, l_e):
-    """Bound u_max on the centerline displacement between two states of N elements.
+def element_displacements(xt_now, xt_start, l_e):
+    """Bound δ_e (N,) on the centerline displacement of each of N elements between two states.
 
     The displacement u(ξ) is itself a Bézier cubic with control points ΔP_k, a convex
-    combination of them, so |u(ξ)| ≤ max_k |ΔP_k|. Compare with the search margin (module
-    docstring): re-search when u_max > margin − g_act / 2.
+    combination of them, so |u(ξ)| ≤ δ_e = max_k |ΔP_k|. A pair whose gap bound at the
+    search exceeded g_act by more than δ1 + δ2 is still out of force range.
     """
     xt_now = np.ascontiguousarray(xt_now, dtype=np.float64).reshape(-1, 12)
     xt_start = np.ascontiguousarray(xt_start, dtype=np.float64).reshape(-1, 12)
     n = xt_now.shape[0]
     l_e = np.ascontiguousarray(np.broadcast_to(np.asarray(l_e, np.float64), (n,)))
-    return _max_disp(xt_now, xt_start, l_e)
+    out = np.empty(n)
+    _element_displacements(xt_now, xt_start, l_e, out)
+    return out
+
+
+def max_displacement(xt_now, xt_start, l_e):
+    """Bound u_max on the centerline displacement of N elements between two states
+    (``element_displacements``); compare with the search margin (module docstring):
+    re-search when u_max > margin − g_act / 2."""
+    d = element_displacements(xt_now, xt_start, l_e)
+    return float(d.max()) if d.size else 0.0
 
 
 @nb.njit(cache=True)

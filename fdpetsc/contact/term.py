@@ -20,7 +20,14 @@ Search and ownership:
   the pattern in a Newton iteration joins it at once (``changed``), and the Assembler
   re-preallocates the Jacobian in place before inserting its tangent, so no pair is dropped,
   the Newton step is exact and there are no mallocs. At a step's start the pattern is
-  re-created from the near pairs only when it must grow, which also drops stale pairs.
+  re-created from the near pairs only when it must grow, which also drops stale pairs;
+- a Newton iterate evaluates the pattern's pairs and those of the other candidates whose
+  elements moved far enough since the search to reach the force range: every point of an
+  element moved at most δ_e, the largest displacement of its Bézier control points
+  (``search.element_displacements``), so a pair with δ1 + δ2 < ḡ_lb − g_act (ḡ_lb its gap
+  bound at the search) has no force and is skipped, exactly. At the converged state of a
+  step every candidate is evaluated (``accept_step``): histories, figures and output cover
+  them all.
 
 History normal: n_prev of a pair is the ``normal_next`` of its last converged evaluation,
 taken when the pair first becomes a candidate (at a converged state) and after every
@@ -69,7 +76,12 @@ class BeamToBeamContact:
         self.owned = model.owned_elements(rank)
         self.cl_dofs = lay.elem_dofs[:, CENTERLINE_DOFS]
         self.xt_ref = kin.reference_centerline(np.arange(lay.n_elements))
-        self.pairs = np.zeros((0, 2), dtype=np.int64)  # candidates of this step (owned)
+        self.pairs = np.zeros((0, 2), dtype=np.int64)  # candidates of this step (owned), by key
+        self._slack = np.zeros(0)  # ḡ_lb − g_act of each candidate at the search (−∞: unknown)
+        self._xt_search = None  # centerlines of all elements at the search
+        self._in_pattern = None  # candidates in the pattern (None: to be recomputed)
+        self._evaluated = self.pairs  # the pairs of the last evaluation (``_last``)
+        self._lam = 0.0  # λ of the last evaluation
         self.pattern_pairs = np.zeros((0, 2), dtype=np.int64)
         self.changed = False
         # g_act: the gap below which the law has force; pattern_reach: see the module docstring.
@@ -91,9 +103,9 @@ class BeamToBeamContact:
         return self.xt_ref[elements] + view.values(self.cl_dofs[elements])
 
     def _search(self, view, margin):
-        """Owned candidate pairs (e1 owned, e1 < e2) from the boxes of all elements, and a
-        lower bound of each one's gap, d_lb − R1 − R2. The owners' centerlines are
-        allgathered, so every rank finds the same pairs."""
+        """Owned candidate pairs (e1 owned, e1 < e2) from the boxes of all elements, a lower
+        bound of each one's gap, d_lb − R1 − R2, and the centerlines of all elements. The
+        owners' centerlines are allgathered, so every rank finds the same pairs."""
         with self.timers.section("contact_search"):
             xt = np.concatenate(self.mpi.allgather(self._xt(view, self.owned)))
             lo, hi = search.element_boxes(xt, self.l_e, self.radius, margin)
@@ -103,7 +115,13 @@ class BeamToBeamContact:
             gap = (search.centerline_distance_bounds(xt, self.l_e, found)
                    - self.radius[found[:, 0]] - self.radius[found[:, 1]])
             self.stats["searches"] += 1
-        return found, gap
+        return found, gap, xt
+
+    def _set_candidates(self, pairs, slack):
+        """The candidates (sorted by key) and their slacks ḡ_lb − g_act."""
+        order = np.argsort(self._key(pairs))
+        self.pairs, self._slack = pairs[order], slack[order]
+        self._in_pattern = None
 
     def _key(self, p):
         return p[:, 0] * self.n_el + p[:, 1]
@@ -114,6 +132,7 @@ class BeamToBeamContact:
         if fresh.size:
             self.pattern_pairs = np.unique(np.concatenate([self.pattern_pairs, fresh]), axis=0)
             self.changed = True
+            self._in_pattern = None
         return bool(fresh.size)
 
     def _need_ghosts(self):
@@ -146,8 +165,9 @@ class BeamToBeamContact:
             self.hist_xi = np.concatenate([self.hist_xi, np.stack([xi, eta], 1)[~known]])[order]
 
     def begin_step(self, view, lam):
-        self.pairs, gap = self._search(view, self.s.search_margin)
-        near = self.pairs[gap <= self.pattern_reach]
+        pairs, gap, self._xt_search = self._search(view, self.s.search_margin)
+        near = pairs[gap <= self.pattern_reach]
+        self._set_candidates(pairs, gap - self.g_act)
         if not np.isin(self._key(near), self._key(self.pattern_pairs)).all():
             self.pattern_pairs = near  # re-created anyway: leave out pairs no longer near
             self.changed = True
@@ -157,14 +177,15 @@ class BeamToBeamContact:
         """False when the converged state has pairs within force range (gap bound ≤ g_act)
         that were no candidates (they join the candidates; the caller solves the step again).
         Boxes inflated by g_act/2 miss no pair with ḡ ≤ g_act."""
-        now, gap = self._search(view, 0.5 * self.g_act)
+        now, gap, _ = self._search(view, 0.5 * self.g_act)
         now = now[gap <= self.g_act]
         missed = now[~np.isin(self._key(now), self._key(self.pairs))]
         n_missed = self.mpi.allreduce(int(missed.shape[0]))
         if n_missed == 0:
             return True
         self.stats["re_solves"] += 1
-        self.pairs = np.unique(np.concatenate([self.pairs, missed]), axis=0)
+        self._set_candidates(np.concatenate([self.pairs, missed]),
+                             np.concatenate([self._slack, np.full(missed.shape[0], -np.inf)]))
         self._extend_pattern(missed)
         self._need_ghosts()
         return False
@@ -195,10 +216,30 @@ class BeamToBeamContact:
             closed1=self.closed[e1], closed2=self.closed[e2],
             min_angle=np.radians(self.s.min_angle))
 
-    def evaluate(self, view, lam, want_K):
-        res = self._evaluate(view, self.pairs, lam, self.s.history_normal)
-        self._last = res
-        act = self.pairs[res.active]
+    def _within_reach(self, view):
+        """The candidates that may have force at this state: the pattern's, and the others
+        whose elements moved since the search by δ1 + δ2 ≥ their slack ḡ_lb − g_act."""
+        if self._in_pattern is None:
+            self._in_pattern = np.isin(self._key(self.pairs), self._key(self.pattern_pairs))
+        far = np.flatnonzero(~self._in_pattern & (self._slack > 0.0))
+        if not far.size:
+            return self.pairs
+        p = self.pairs[far]
+        elements, index = np.unique(p, return_inverse=True)
+        delta = search.element_displacements(self._xt(view, elements),
+                                             self._xt_search[elements], self.l_e[elements])
+        moved = delta[index].reshape(p.shape).sum(axis=1) >= self._slack[far]
+        keep = np.ones(self.pairs.shape[0], dtype=bool)
+        keep[far[~moved]] = False
+        return self.pairs[keep]
+
+    def evaluate(self, view, lam, want_K, every_candidate=False):
+        """Blocks of the active pairs among the candidates within reach (among all
+        candidates with ``every_candidate``)."""
+        pairs = self.pairs if every_candidate else self._within_reach(view)
+        res = self._evaluate(view, pairs, lam, self.s.history_normal)
+        self._last, self._evaluated, self._lam = res, pairs, lam
+        act = pairs[res.active]
         # Active outside the pattern: it grows now, the Assembler re-preallocates before K goes in.
         self._growths += self._extend_pattern(act)
         dofs = np.concatenate([self.cl_dofs[act[:, 0]], self.cl_dofs[act[:, 1]]], axis=1)
@@ -212,18 +253,22 @@ class BeamToBeamContact:
         if res is None:
             return 0.0
         ok = np.isin(res.status, _CONVERGED)
-        p = self.pairs[ok]
+        p = self._evaluated[ok]
         e1, e2 = p[:, 0], p[:, 1]
         d1 = _hermite.points(dview.values(self.cl_dofs[e1]), self.l_e[e1], res.xi[ok])
         d2 = _hermite.points(dview.values(self.cl_dofs[e2]), self.l_e[e2], res.eta[ok])
         dgap = np.einsum("ij,ij->i", res.normal_next[ok], d1 - d2)
         return largest_gap_change(res.gap[ok], dgap, self.g_act, limit)
 
-    def accept_step(self):
+    def accept_step(self, view):
+        """Histories and figures of the converged state, from every candidate."""
+        if self._evaluated.shape[0] < self.pairs.shape[0]:
+            self.evaluate(view, self._lam, False, every_candidate=True)
         res = self._last
         penetrating, _ = self._degenerate_penetration(res)  # against the previous history
         kept = _keeps_history(res)
-        self._store_history(self.pairs[kept], res.normal_next[kept], res.xi[kept], res.eta[kept])
+        self._store_history(self._evaluated[kept], res.normal_next[kept], res.xi[kept],
+                            res.eta[kept])
         ok = np.isin(res.status, _CONVERGED)
         counts = np.array([self.pairs.shape[0], res.active.size,
                            int(np.sum(res.status == contact_pairs.STATUS_DEGENERATE)),
@@ -245,12 +290,12 @@ class BeamToBeamContact:
 
     # degenerate pairs ----------------------------------------------------------------------------
     def _degenerate_penetration(self, res):
-        """Masks (penetrating, crossed) of the degenerate pairs of an evaluation of
-        ``self.pairs``, which carry no force: crossed, their normal n on the other side of
+        """Masks (penetrating, crossed) of the degenerate pairs of the last evaluation
+        (of ``_evaluated``), which carry no force: crossed, their normal n on the other side of
         their history normal (n · n_prev < 0, the centerlines passed through each other);
         penetrating, crossed or closer than R1 + R2 (ḡ < 0, also d_bb = 0)."""
         degenerate = res.status == contact_pairs.STATUS_DEGENERATE
-        has, n_prev, _ = self._history(self.pairs)
+        has, n_prev, _ = self._history(self._evaluated)
         crossed = degenerate & has & (np.einsum("ij,ij->i", res.normal, n_prev) < 0.0)
         return degenerate & ((res.gap < 0.0) | crossed), crossed
 
@@ -301,10 +346,11 @@ class BeamToBeamContact:
     def nodal_fields(self, problem):
         """Contact forces −r_c on the end nodes and the pair list (gathered on rank 0)."""
         asm = problem.assembler
-        f = problem.nodal_forces(self.evaluate(asm.view(asm.U), problem.lam, False))
+        f = problem.nodal_forces(self.evaluate(asm.view(asm.U), problem.lam, False,
+                                               every_candidate=True))
         res = self._last
         ok = np.isin(res.status, _CONVERGED)
-        p = self.pairs[ok]
+        p = self._evaluated[ok]
         table = np.column_stack([p, res.xi[ok], res.eta[ok], res.gap[ok], res.force[ok],
                                  res.point1[ok], res.point2[ok]])
         tables = self.mpi.gather(table)
@@ -331,7 +377,9 @@ class BeamToBeamContact:
         def owned(p):
             return p[np.isin(p[:, 0], self.owned)]
 
-        self.pairs, self.pattern_pairs = owned(state["pairs"]), owned(state["pattern_pairs"])
+        pairs = owned(state["pairs"])
+        self._set_candidates(pairs, np.full(pairs.shape[0], -np.inf))  # evaluated until a search
+        self.pattern_pairs = owned(state["pattern_pairs"])
         key = state["hist_key"]
         mine = np.nonzero(np.isin(key // self.n_el, self.owned))[0]
         mine = mine[np.argsort(key[mine])]

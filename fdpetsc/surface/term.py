@@ -86,7 +86,7 @@ class BeamToSurfaceContact:
     def applied_force_norm2(self, lam):
         return float(np.sum(self._res[:, [0, 1, 2, 6, 7, 8]] ** 2))
 
-    def accept_step(self):
+    def accept_step(self, view):
         """The step's figures (``stats``) from the last evaluation, which SNES made at the
         converged state: nodal forces −res summed at the owned end nodes (a wire's elements
         are all on its rank), their in-plane magnitudes summed over the ranks, the pressure

@@ -181,3 +181,34 @@ def test_pattern_growth_on_two_ranks(tmp_path):
     assert a["fa.z"] < 0  # a is pushed down
     for k in ("fa.x", "fa.y", "fa.z"):
         assert b[k] == pytest.approx(a[k], rel=1e-8, abs=1e-12)
+
+
+def test_iterates_skip_only_candidates_out_of_force_range(tmp_path):
+    """A Newton iterate evaluates the pattern's pairs and the other candidates whose elements
+    moved since the search by more than their slack (gap bound − g_act): at random states of
+    the small braid, from unmoved to moved far beyond the margin, the active pairs and their
+    residuals and tangents are exactly those of evaluating every candidate."""
+    from fdpetsc.driver import prepare
+
+    _, model, problem, _, _ = prepare(write_scene(tmp_path, small_braid(tmp_path / "out")))
+    asm, term = problem.assembler, problem.terms[-1]
+    term.begin_step(asm.view(asm.U), 1.0)
+    pattern = term.pattern_pairs.copy()
+    n_all, n_pattern = term.pairs.shape[0], pattern.shape[0]
+    assert 0 < n_pattern < n_all
+    pos = model.kinematics.pos_dofs.ravel()
+    counts = []
+    for seed, amplitude in [(0, 0.0), (1, 0.01), (2, 0.03), (3, 0.05), (4, 0.3)]:
+        arr = np.zeros(asm.U.getLocalSize())
+        arr[pos] = amplitude * np.random.default_rng(seed).standard_normal(pos.size)
+        U = asm.U.duplicate()
+        U.setArray(arr)
+        view = asm.view(U)
+        within = term.evaluate(view, 1.0, True)[0]
+        counts.append(term._evaluated.shape[0])
+        every = term.evaluate(view, 1.0, True, every_candidate=True)[0]
+        assert np.array_equal(within.dofs, every.dofs) and within.dofs.shape[0] > 0
+        assert np.array_equal(within.r, every.r) and np.array_equal(within.K, every.K)
+        term.pattern_pairs, term._in_pattern = pattern, None  # undo the pattern's growth
+    assert counts[0] == counts[1] == n_pattern  # unmoved, or moved less than any slack
+    assert n_pattern < counts[2] < counts[3] < n_all == counts[4]
