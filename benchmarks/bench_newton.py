@@ -146,6 +146,7 @@ def measure(name, contact=False, full_pattern=False, option_sets=(), repeat=None
     if contact:
         view = asm.view(U)
         t = timed(lambda: term._search(view, term.s.search_margin), n)
+        term.evaluate(view, 1.0, False, every_candidate=True)  # the counts cover every pair
         res = term._last
         out.update(contact_search_s=t["wall"], contact_search_cpu=t["cpu"],
                    candidates=mpi.allreduce(int(term.pairs.shape[0])),

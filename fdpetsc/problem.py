@@ -183,7 +183,8 @@ class Problem:
         """Largest change of a contact gap that the increment dX at X brings into or moves
         within the force range, linearized, over every contact Term (collective)."""
         self.assembler.evaluate(X, lam)
-        changes = self._each("largest_gap_change", self.assembler.view(dX), limit)
+        changes = self._each("largest_gap_change", self.assembler.view(X),
+                             self.assembler.view(dX), limit)
         return global_max(self.comm.tompi4py(), max(changes, default=0.0))
 
     def step_warnings(self):

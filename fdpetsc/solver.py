@@ -71,10 +71,10 @@ def solver_options(settings, symmetric):
     return opts
 
 
-# MUMPS errors that mean "workspace too small, increase ICNTL(14)" (MUMPS users' guide, INFOG(1)):
-# −8/−9 integer/real workspace of the factorization, −11/−12/−14/−15 of the solve and
-# refinement, −17/−20 MPI send/receive buffers.
-MUMPS_WORKSPACE_ERRORS = (-8, -9, -11, -12, -14, -15, -17, -20)
+# Factorization errors that mean "workspace too small, increase ICNTL(14)" (MUMPS users'
+# guide, INFOG(1)): −8/−9 integer/real workspace, −17/−20 MPI send/receive buffers. (The
+# solve's own workspace errors surface from MatSolve as exceptions, not as a failed PC.)
+MUMPS_WORKSPACE_ERRORS = (-8, -9, -17, -20)
 MAX_WORKSPACE_PERCENT = 1000  # ICNTL(14) is raised by doubling up to this
 DIVERGENCE_FACTOR = 1.0e8  # |R| above this multiple of the increment's first residual: diverged
 MAX_RESOLVES = 5  # re-solves of one step for contact pairs found only at its converged state
@@ -111,8 +111,12 @@ class Attempt:
     inadmissible: str = ""  # why the converged state is no valid state, '' if it is
 
     @property
+    def finite(self):
+        return all(math.isfinite(v) for v in self.history)
+
+    @property
     def converged(self):
-        return self.reason > 0 and all(math.isfinite(v) for v in self.history)
+        return self.reason > 0 and self.finite
 
     @property
     def accepted(self):
@@ -122,7 +126,7 @@ class Attempt:
         """Why the attempt was not accepted, for the log."""
         if self.inadmissible:
             return self.inadmissible
-        if not all(math.isfinite(v) for v in self.history):
+        if not self.finite:
             return "non-finite residual"
         why = PETSc.SNES.ConvergedReason
         names = {getattr(why, n): n for n in dir(why) if not n.startswith("_")}
@@ -132,6 +136,7 @@ class Attempt:
 
 _USER_OPTIONS = None
 _APPLIED = []  # the keys the last LoadStepper put into the database
+_USER_VALUES = {}  # user options the last LoadStepper changed, with the user's values
 
 
 def _user_options():
@@ -144,11 +149,14 @@ def _user_options():
 
 
 def _set_option(key, value):
-    """Put ``key`` into the database for the rest of this run (the next LoadStepper removes
-    it, unless the user gave it)."""
-    PETSc.Options().setValue(key, str(value))
-    if key not in _user_options() and key not in _APPLIED:
+    """Put ``key`` into the database for the rest of this run: the next LoadStepper removes
+    it, or puts back the user's value."""
+    db = PETSc.Options()
+    if key in _user_options():
+        _USER_VALUES.setdefault(key, db.getString(key))
+    elif key not in _APPLIED:
         _APPLIED.append(key)
+    db.setValue(key, str(value))
 
 
 def _apply_scene_options(options):
@@ -161,6 +169,9 @@ def _apply_scene_options(options):
     for key in _APPLIED:
         db.delValue(key)
     _APPLIED.clear()
+    for key, value in _USER_VALUES.items():
+        db.setValue(key, value)
+    _USER_VALUES.clear()
     user = _user_options()
     for key, value in options.items():
         if key not in user:
@@ -300,17 +311,20 @@ class LoadStepper:
     def _use_new_jacobian(self):
         self.snes.setJacobian(self._jacobian, self.assembler.J)
 
-    def _linear_solve_failure(self):
+    def _linear_solve_failure(self, raise_workspace=False):
         """Why the last linear solve failed ('' if it did not), after making the next
-        factorization start afresh, with more workspace if MUMPS ran out of it.
+        factorization start afresh; with ``raise_workspace``, with more workspace if MUMPS
+        ran out of it.
 
         MUMPS keeps the error of a failed factorization (INFOG(1) < 0) in its instance, and
         PETSc 3.18 then reports every later factorization of the same pattern as failed, even
         of a regular matrix: after one Newton iterate with a singular tangent every cut would
         fail at its predictor (non-finite residual at iteration 0). Resetting the PC redoes
         the analysis. Pivots that LDLᵀ delays beyond the analysis' estimate exhaust the
-        workspace (INFOG(1) = −8 or −9: a singular tangent delays them all, a regular one
-        after the Jacobian pattern grew may too): ICNTL(14), the workspace's margin over the
+        workspace (INFOG(1) = −8 or −9). A singular tangent delays them all, so at a Newton
+        iterate that is no reason for more; at the converged state a step starts from (the
+        tangent predictor) it is: a regular tangent may delay more pivots than estimated
+        after the Jacobian pattern grew. ICNTL(14), the workspace's margin over the
         estimate in percent, is then doubled for the factorizations that follow."""
         ksp = self.snes.getKSP()
         if ksp.getConvergedReason() != PETSc.KSP.ConvergedReason.DIVERGED_PCSETUP_FAILED:
@@ -321,7 +335,8 @@ class LoadStepper:
             factor = pc.getFactorMatrix()
             error, percent = factor.getMumpsInfog(1), factor.getMumpsIcntl(14)
             why += f", MUMPS INFOG(1) = {error}"
-            if error in MUMPS_WORKSPACE_ERRORS and percent < MAX_WORKSPACE_PERCENT:
+            if (raise_workspace and error in MUMPS_WORKSPACE_ERRORS
+                    and percent < MAX_WORKSPACE_PERCENT):
                 raised = min(2 * max(percent, 10), MAX_WORKSPACE_PERCENT)
                 _set_option("mat_mumps_icntl_14", raised)
                 why += f" (workspace: ICNTL(14) {percent} → {raised} %)"
@@ -333,7 +348,7 @@ class LoadStepper:
         """Tangent predictor from U_n, then SNES; the Attempt (without admissibility)."""
         raises = self.workspace_raises
         self.assembler.tangent_predictor(U_n, target, self.snes.getKSP(), self._dU)
-        failure = self._linear_solve_failure()
+        failure = self._linear_solve_failure(raise_workspace=True)
         if failure and self.workspace_raises > raises:  # the same matrix, more workspace
             self.log(f"tangent predictor at λ = {target:.6f}: {failure}; factoring again")
             self.assembler.tangent_predictor(U_n, target, self.snes.getKSP(), self._dU)

@@ -76,3 +76,28 @@ def test_gap_limit_scales_iterations_without_changing_the_solution(tmp_path):
     last_a, last_b = read_monitors(free)[-1], read_monitors(limited)[-1]
     for k in ("back.x", "back.y", "back.z"):
         assert last_b[k] == pytest.approx(last_a[k], rel=1e-7, abs=1e-9)
+
+
+def test_limit_counts_the_candidates_an_iterate_skipped(tmp_path):
+    """A Newton iterate evaluates only the contact pairs within reach of the force range
+    (docs/contact.md); the limit must also see the skipped ones its increment brings near.
+    The slanted crossing of tests/contact/test_pattern.py: at the search state its one
+    candidate pair is outside the pattern and not evaluated; moving beam b down by 0.3 brings
+    it into contact, and the gap changes by n · Δr = 0.3/√2 (n = (0, 1, 1)/√2, normal to a
+    along x and b along (0, 1, −1)/√2)."""
+    from fdpetsc.driver import prepare
+    from tests.contact.test_pattern import slanted_crossing
+
+    _, model, problem, _, _ = prepare(write_scene(tmp_path, slanted_crossing(tmp_path / "out")))
+    asm, b2b = problem.assembler, problem.terms[-1]
+    problem.begin_step(asm.U, 1.0)
+    asm.evaluate(asm.U, 1.0)
+    assert b2b.pairs.shape[0] == 1 and b2b._evaluated.shape[0] == 0
+    dX = asm.U.duplicate()
+    arr = np.zeros(dX.getLocalSize())
+    lay = model.layout
+    b_ends = model.kinematics.end_nodes[lay.node_wire[model.kinematics.end_nodes] == 1]
+    arr[lay.position_dofs(b_ends)[:, 2]] = -0.3
+    dX.setArray(arr)
+    change = problem.largest_gap_change(asm.U, dX, 1.0, 0.01)
+    assert change == pytest.approx(0.3 / np.sqrt(2.0), rel=1e-12)

@@ -12,9 +12,10 @@ a composite map is obtained without symbolic differentiation. Kernels write into
 preallocated output jets; an output must not alias an input of the same call.
 
 Support: ``axpy``, ``fma``, ``mul`` and ``apply`` take the range lo ≤ k < hi of the variables
-their operands depend on (default: all 9) and update only those derivatives. A nodal triad
-depends on its node's 3 coordinates alone: its jets cost a fifth of full ones. The entries
-outside the range must be zero in the output (they are not touched).
+their operands depend on (default: all 9) and update only those derivatives (of the Hessian
+the upper triangle, like everywhere). A nodal triad depends on its node's 3 coordinates
+alone: its jets cost a fifth of full ones. ``mul`` and ``apply`` zero their output first;
+``axpy`` and ``fma`` accumulate, so the output's entries outside the range must be zero.
 
 Scalar functions are evaluated as functions of x = φ² (or y = 1 − w²), which are smooth jets
 even at ψ = 0 where φ = |ψ| is not differentiable: near the singular point each function

@@ -24,9 +24,10 @@ from . import _jets as J
 from ._hermite import CENTERLINE_DOFS, shape
 
 NJ = J.NJ
-# The element DOFs of the jets' variables (ψ_a, ψ_m, ψ_b); ``psi`` arrays are (ψ_a, ψ_b, ψ_m).
-ROTATION_DOFS = np.array([3, 4, 5, 18, 19, 20, 12, 13, 14], dtype=np.int64)
-_FIRST_VARIABLE = (0, 6, 3)  # of node a, b, m (the order of psi and qn)
+# The element DOFs of the jets' variables, in their order (ψ_a, ψ_m, ψ_b); ``psi`` and ``qn``
+# arrays are in node order a, b, m, whose first jet variables are _FIRST_VARIABLE.
+JET_VARIABLE_DOFS = np.array([3, 4, 5, 18, 19, 20, 12, 13, 14], dtype=np.int64)
+_FIRST_VARIABLE = (0, 6, 3)
 
 # Slots of the per-batch scratch array of jets (rows of a (_N_SCRATCH, NJ) array).
 _P = 0        # 9 seeds ψ
@@ -138,15 +139,24 @@ def _quat_to_matrix(q, R, lo=0, hi=J.NV):
 
 
 @nb.njit(cache=True)
-def _force_point_variables(xi):
-    """The variables Λ(ξ) depends on: at ξ = −1, 0, 1 it is the triad of node a, m or b."""
+def _force_point_node(xi):
+    """The node (0 = a, 1 = b, 2 = m) whose triad Λ(ξ) is at ξ = −1, 1, 0; −1 elsewhere."""
     if xi == -1.0:
-        return 0, 3
-    if xi == 0.0:
-        return 3, 6
+        return 0
     if xi == 1.0:
-        return 6, 9
-    return 0, J.NV
+        return 1
+    if xi == 0.0:
+        return 2
+    return -1
+
+
+@nb.njit(cache=True)
+def _force_point_variables(xi):
+    """The variables Λ(ξ) depends on: its node's 3 at ξ = −1, 0, 1, else all."""
+    k = _force_point_node(xi)
+    if k < 0:
+        return 0, J.NV
+    return _FIRST_VARIABLE[k], _FIRST_VARIABLE[k] + 3
 
 
 @nb.njit(cache=True)
@@ -181,13 +191,10 @@ def rotation_jets(psi, qn, l_e, xi_f, xi_m, S, lam, kap):
     for g in range(xi_f.shape[0]):
         # At ξ = −1, 0, 1 (the default Gauss–Lobatto force points) Ψ(ξ) is Ψ_a, 0, Ψ_b, so
         # Λ(ξ) = Λ_r exp(Ψ(ξ)) is the nodal triad Λ_a, Λ_r, Λ_b (q or −q: the same Λ).
-        lo, hi = _force_point_variables(xi_f[g])
-        if xi_f[g] == -1.0:
-            _quat_to_matrix(S[_Q:_Q + 4], lam[g], lo, hi)
-        elif xi_f[g] == 1.0:
-            _quat_to_matrix(S[_Q + 4:_Q + 8], lam[g], lo, hi)
-        elif xi_f[g] == 0.0:
-            _quat_to_matrix(qr, lam[g], lo, hi)
+        k = _force_point_node(xi_f[g])
+        if k >= 0:
+            lo, hi = _force_point_variables(xi_f[g])
+            _quat_to_matrix(S[_Q + 4 * k:_Q + 4 * k + 4], lam[g], lo, hi)
         else:
             _interpolate(xi_f[g], l_e, S, ps, dps)
             _quat_exp(ps, S[_X], S[_CJ], S[_SJ], S[_E:_E + 4])
@@ -335,14 +342,14 @@ def force_and_tangent(xt, psi, qn, l_e, gamma0, kappa0, cf, cm, xi_f, w_f, xi_m,
             for c in range(12):
                 k_out[e, pa, CENTERLINE_DOFS[c]] = kpp[a, c]
             for al in range(9):
-                ra = ROTATION_DOFS[al]
+                ra = JET_VARIABLE_DOFS[al]
                 k_out[e, pa, ra] = kpr[a, al]
                 k_out[e, ra, pa] = kpr[a, al]
         for al in range(9):
-            ra = ROTATION_DOFS[al]
+            ra = JET_VARIABLE_DOFS[al]
             f_out[e, ra] = fr[al]
             for be in range(9):
-                k_out[e, ra, ROTATION_DOFS[be]] = krr[al, be]
+                k_out[e, ra, JET_VARIABLE_DOFS[be]] = krr[al, be]
 
 
 @nb.njit(cache=True)

@@ -216,19 +216,25 @@ class BeamToBeamContact:
             closed1=self.closed[e1], closed2=self.closed[e2],
             min_angle=np.radians(self.s.min_angle))
 
-    def _within_reach(self, view):
+    def _within_reach(self, view, dview=None, limit=0.0):
         """The candidates that may have force at this state: the pattern's, and the others
-        whose elements moved since the search by δ1 + δ2 ≥ their slack ḡ_lb − g_act."""
+        whose elements moved since the search by δ1 + δ2 ≥ their slack ḡ_lb − g_act. With an
+        increment ``dview``, those that it may also bring within ``limit`` of the force
+        range: its own control-point bounds added, the slack less ``limit``."""
         if self._in_pattern is None:
             self._in_pattern = np.isin(self._key(self.pairs), self._key(self.pattern_pairs))
-        far = np.flatnonzero(~self._in_pattern & (self._slack > 0.0))
+        far = np.flatnonzero(~self._in_pattern & (self._slack > limit))
         if not far.size:
             return self.pairs
         p = self.pairs[far]
         elements, index = np.unique(p, return_inverse=True)
+        l_e = self.l_e[elements]
         delta = search.element_displacements(self._xt(view, elements),
-                                             self._xt_search[elements], self.l_e[elements])
-        moved = delta[index].reshape(p.shape).sum(axis=1) >= self._slack[far]
+                                             self._xt_search[elements], l_e)
+        if dview is not None:
+            step = dview.values(self.cl_dofs[elements])
+            delta += search.element_displacements(step, np.zeros_like(step), l_e)
+        moved = delta[index].reshape(p.shape).sum(axis=1) >= self._slack[far] - limit
         keep = np.ones(self.pairs.shape[0], dtype=bool)
         keep[far[~moved]] = False
         return self.pairs[keep]
@@ -245,15 +251,21 @@ class BeamToBeamContact:
         dofs = np.concatenate([self.cl_dofs[act[:, 0]], self.cl_dofs[act[:, 1]]], axis=1)
         return [Blocks(dofs, res.residual, res.tangent if want_K else None)]
 
-    def largest_gap_change(self, dview, limit):
-        """max |Δḡ| = |n · (Δr1(ξ) − Δr2(η))| of the increment ``dview`` over the pairs it
-        brings within force range, at the closest points of the last evaluation (the current
-        iterate); pairs without a converged projection are left out (``penalty_laws``)."""
-        res = self._last
-        if res is None:
+    def largest_gap_change(self, view, dview, limit):
+        """max |Δḡ| = |n · (Δr1(ξ) − Δr2(η))| of the increment ``dview`` at the state ``view``
+        (the last one evaluated) over the pairs it brings within force range, at their
+        closest points; pairs without a converged projection are left out (``penalty_laws``).
+        The candidates the iterate skipped that the increment may bring within ``limit`` of
+        the force range are evaluated here."""
+        if self._last is None:
             return 0.0
+        pairs = self._within_reach(view, dview, limit)
+        if pairs.shape[0] == self._evaluated.shape[0]:
+            res = self._last
+        else:
+            res = self._evaluate(view, pairs, self._lam, self.s.history_normal)
         ok = np.isin(res.status, _CONVERGED)
-        p = self._evaluated[ok]
+        p = pairs[ok]
         e1, e2 = p[:, 0], p[:, 1]
         d1 = _hermite.points(dview.values(self.cl_dofs[e1]), self.l_e[e1], res.xi[ok])
         d2 = _hermite.points(dview.values(self.cl_dofs[e2]), self.l_e[e2], res.eta[ok])

@@ -70,7 +70,7 @@ class BeamToSurfaceContact:
         self._evaluated = (xt, lam)
         return [Blocks(self.dofs, res, K if want_K else None)]
 
-    def largest_gap_change(self, dview, limit):
+    def largest_gap_change(self, view, dview, limit):
         """max |Δg| = |∇g · Δr(ξ_q)| of the increment ``dview`` over the Gauss points it brings
         within force range, at the last evaluation (the current iterate; ``penalty_laws``)."""
         info = self._info

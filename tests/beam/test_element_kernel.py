@@ -302,3 +302,16 @@ def test_section_stiffness_circle():
     kappa = 6 * 1.3 / (7 + 1.8)
     assert np.allclose(cf, [200 * A, 200 / 2.6 * kappa * A, 200 / 2.6 * kappa * A], rtol=1e-14)
     assert np.allclose(cm, [200 / 2.6 * 2 * I, 200 * I, 200 * I], rtol=1e-14)
+
+
+def test_reference_strains_of_another_rule_are_refused():
+    """The kernels do not check bounds: Γ0, K0 of fewer points than the rule would be read
+    past their end, so the wrappers refuse them."""
+    xt, qn, le = helix_element()
+    g0, k0 = element.reference_strains(xt[None], qn[None], np.array([le]),
+                                       RULE_SETS["lobatto5"])  # 5 force, 2 moment points
+    g_ok, _ = element.reference_strains(xt[None], qn[None], np.array([le]), RULES)
+    with pytest.raises(ValueError, match=r"Gamma0 has shape \(1, 5, 3\), the rule needs \(1, 3, 3\)"):
+        evaluate(xt, np.zeros(9), qn, le, g0, k0)
+    with pytest.raises(ValueError, match=r"K0 has shape \(1, 2, 3\), the rule needs \(1, 3, 3\)"):
+        evaluate(xt, np.zeros(9), qn, le, g_ok, k0)

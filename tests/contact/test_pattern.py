@@ -187,7 +187,8 @@ def test_iterates_skip_only_candidates_out_of_force_range(tmp_path):
     """A Newton iterate evaluates the pattern's pairs and the other candidates whose elements
     moved since the search by more than their slack (gap bound − g_act): at random states of
     the small braid, from unmoved to moved far beyond the margin, the active pairs and their
-    residuals and tangents are exactly those of evaluating every candidate."""
+    residuals and tangents are exactly those of evaluating every candidate, also where a pair
+    outside the pattern is active and other candidates are skipped."""
     from fdpetsc.driver import prepare
 
     _, model, problem, _, _ = prepare(write_scene(tmp_path, small_braid(tmp_path / "out")))
@@ -196,9 +197,14 @@ def test_iterates_skip_only_candidates_out_of_force_range(tmp_path):
     pattern = term.pattern_pairs.copy()
     n_all, n_pattern = term.pairs.shape[0], pattern.shape[0]
     assert 0 < n_pattern < n_all
-    pos = model.kinematics.pos_dofs.ravel()
-    counts = []
-    for seed, amplitude in [(0, 0.0), (1, 0.01), (2, 0.03), (3, 0.05), (4, 0.3)]:
+    kin, lay = model.kinematics, model.layout
+    wire0 = lay.position_dofs(kin.end_nodes[lay.node_wire[kin.end_nodes] == 0]).ravel()
+    counts, outside = [], []
+    # Every position DOF moved at random, and (last) those of wire 0 alone: far enough to
+    # bring a pair outside the pattern into contact while other far pairs stay skipped.
+    for seed, amplitude, pos in [(0, 0.0, kin.pos_dofs.ravel()), (1, 0.01, kin.pos_dofs.ravel()),
+                                 (2, 0.03, kin.pos_dofs.ravel()), (3, 0.05, kin.pos_dofs.ravel()),
+                                 (4, 0.3, kin.pos_dofs.ravel()), (0, 0.3, wire0)]:
         arr = np.zeros(asm.U.getLocalSize())
         arr[pos] = amplitude * np.random.default_rng(seed).standard_normal(pos.size)
         U = asm.U.duplicate()
@@ -207,8 +213,12 @@ def test_iterates_skip_only_candidates_out_of_force_range(tmp_path):
         within = term.evaluate(view, 1.0, True)[0]
         counts.append(term._evaluated.shape[0])
         every = term.evaluate(view, 1.0, True, every_candidate=True)[0]
+        active = term.pairs[term._last.active]
+        outside.append(int((~np.isin(active[:, 0] * term.n_el + active[:, 1],
+                                     pattern[:, 0] * term.n_el + pattern[:, 1])).sum()))
         assert np.array_equal(within.dofs, every.dofs) and within.dofs.shape[0] > 0
         assert np.array_equal(within.r, every.r) and np.array_equal(within.K, every.K)
         term.pattern_pairs, term._in_pattern = pattern, None  # undo the pattern's growth
     assert counts[0] == counts[1] == n_pattern  # unmoved, or moved less than any slack
     assert n_pattern < counts[2] < counts[3] < n_all == counts[4]
+    assert counts[5] < n_all and outside[5] >= 1

@@ -75,14 +75,15 @@ def uncut_end_state(tmp_path):
 
 def test_a_failed_factorization_is_a_cut_not_the_end_of_the_run(tmp_path, monkeypatch):
     """One Newton iterate gets a singular tangent (as at a wild iterate of the coarse
-    tensile braid on CI): MUMPS fails (INFOG(1) = −8 or −9, workspace exhausted), the
-    attempt is cut, the workspace margin ICNTL(14) doubled, and the next attempt must
-    factor again. Without resetting the PC every later factorization reports the old
-    failure and all cuts fail at their predictor."""
+    tensile braid on CI): MUMPS fails (INFOG(1) = −8 or −9: every pivot delayed until the
+    workspace runs out), the attempt is cut, and the next attempt must factor again. Without
+    resetting the PC every later factorization reports the old failure and all cuts fail
+    at their predictor. A failure at an iterate raises no workspace."""
     code, log, run, last = run_with_zeroed_jacobians(tmp_path, monkeypatch, "jacobian", {2})
     assert code == 0, log
     assert re.search(r"not converged \(DIVERGED_LINEAR_SOLVE: factorization failed, MUMPS "
-                     r"INFOG\(1\) = -[89] \(workspace: ICNTL\(14\) (\d+) → (\d+) %\)", log), log
+                     r"INFOG\(1\) = -[89], \d+ iterations\)", log), log
+    assert "ICNTL(14)" not in log
     assert run["cut_steps"] == 1
     full = uncut_end_state(tmp_path)
     for k in ("fa.z", "fb.z", "ra.z", "rb.z"):
@@ -90,13 +91,27 @@ def test_a_failed_factorization_is_a_cut_not_the_end_of_the_run(tmp_path, monkey
 
 
 def test_a_predictor_out_of_workspace_is_factored_again(tmp_path, monkeypatch):
-    """The first step's tangent predictor fails for want of workspace: it is factored again
-    with twice the workspace margin at once, the step needs no cut."""
+    """The first step's tangent predictor (its Jacobian zeroed: MUMPS runs out of workspace)
+    fails: it is factored again at once, the step needs no cut, and that factorization and
+    every later one have twice the workspace margin ICNTL(14)."""
+    from fdpetsc import solver
+
+    margins = []
+    original = solver.LoadStepper._linear_solve_failure
+
+    def recording(self, raise_workspace=False):
+        why = original(self, raise_workspace)
+        if not why:
+            margins.append(self.snes.getKSP().getPC().getFactorMatrix().getMumpsIcntl(14))
+        return why
+
+    monkeypatch.setattr(solver.LoadStepper, "_linear_solve_failure", recording)
     code, log, run, last = run_with_zeroed_jacobians(tmp_path, monkeypatch, "raw_jacobian", {1})
     assert code == 0, log
     m = re.search(r"tangent predictor at λ = 1.000000: factorization failed, MUMPS INFOG\(1\) = "
                   r"-[89] \(workspace: ICNTL\(14\) (\d+) → (\d+) %\); factoring again", log)
     assert m and int(m.group(2)) == 2 * int(m.group(1)), log
+    assert margins and set(margins) == {int(m.group(2))}  # what MUMPS used from then on
     assert run["cut_steps"] == 0
     full = uncut_end_state(tmp_path)
     for k in ("fa.z", "fb.z", "ra.z", "rb.z"):
