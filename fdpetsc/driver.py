@@ -80,6 +80,8 @@ def _summary_lines(scene, model, problem, checks):
     st = scene.solver.stabilization
     if st is not None:
         when = "after every step" if st.relax == "every_step" else "at λ = 1"
+        if st.relax == "every_step" and st.relaxation_tolerance is not None:
+            when += (f" (before λ = 1 down to {st.relaxation_tolerance:g} × the force scale)")
         lines.append(f"stabilized viscous, damping c = {st.damping:g} N/mm² per load step, relaxed "
                      f"{when} in at most {st.relaxation_steps} repeats (docs/solver.md)")
     for r in range(lay.rank_dof_range.size - 1):

@@ -391,6 +391,14 @@ class LoadStepper:
         """The convergence test's bound on |R| at the last residual evaluated."""
         return max(self.s.atol, self.residual_floor, self.s.rtol * self.assembler.force_scale)
 
+    def _drag_tolerance(self, target):
+        """The stabilization force a relaxed state may keep: the convergence test's bound, or
+        before λ = 1 ``relaxation_tolerance`` × the force scale if that is larger."""
+        tol, relative = self._tolerance(), self.s.stabilization.relaxation_tolerance
+        if target == 1.0 or relative is None:
+            return tol
+        return max(tol, relative * self.assembler.force_scale)
+
     def _relaxes(self, target):
         """Whether the step to ``target`` is relaxed (``solver.stabilization.relax``)."""
         st = self.s.stabilization
@@ -400,7 +408,8 @@ class LoadStepper:
         """Remove the viscous stabilization from a converged state (every step's, or only the
         one at λ = 1 with ``relax: final``): repeat the step from it with the damping scaled
         by ``RELAXATION_FACTOR`` until the stabilization force c M ΔU of the last repeat
-        passes the convergence test (``_tolerance``), at most ``relaxation_steps`` repeats. A
+        passes the convergence test (before λ = 1 optionally a looser bound,
+        ``_drag_tolerance``), at most ``relaxation_steps`` repeats. A
         repeat that does not converge is undone and tried again with the square root of its
         factor (a gentler reduction), a converged one squares it again (down to
         ``RELAXATION_FACTOR``); the state kept is the last converged one, whose stabilization
@@ -411,7 +420,7 @@ class LoadStepper:
         its_all, history_all = 0, []
         factor = RELAXATION_FACTOR
         force = stab.force()
-        tol = self._tolerance()
+        tol = self._drag_tolerance(target)
         for k in range(self.s.stabilization.relaxation_steps):
             if force <= tol:
                 break
@@ -432,17 +441,19 @@ class LoadStepper:
                 continue
             history_all += attempt.history
             new = stab.force()
-            tol = self._tolerance()
+            tol = self._drag_tolerance(target)
             self.log(f"step {step + 1:4d}  λ = {target:.6f}  relaxation {k + 1}: damping "
                      f"{stab.damping * stab.scale:.3e}, {attempt.iterations} iterations, "
                      f"stabilization force {force:.3e} → {new:.3e}")
             force = new
             factor = max(factor * factor, RELAXATION_FACTOR)  # back towards the full reduction
         if force > tol:
+            bound = ("the convergence test's" if tol == self._tolerance()
+                     else "relaxation_tolerance × the force scale,")
             self.log(f"step {step + 1:4d}  λ = {target:.6f}  warning: the stabilization force "
-                     f"{force:.3e} is above the convergence test's {tol:.3e} after the "
-                     "relaxation steps: this state is not a static equilibrium to the "
-                     "solver's tolerance (solver.stabilization.relaxation_steps, docs/solver.md)")
+                     f"{force:.3e} is above {bound} {tol:.3e} after the relaxation steps: this "
+                     "state is not a static equilibrium to that tolerance "
+                     "(solver.stabilization.relaxation_steps, docs/solver.md)")
         stab.end_relaxation()
         return its_all, history_all
 

@@ -50,13 +50,16 @@ def test_lumped_mass_of_a_wire_sums_to_its_length():
         assert rot[nodes].sum() == pytest.approx(radius**2 / 2 * length, rel=1e-13)
 
 
-def stabilized_cantilever(out, damping, relaxation_steps=None, relax=None):
+def stabilized_cantilever(out, damping, relaxation_steps=None, relax=None,
+                          relaxation_tolerance=None):
     scene = cantilever(16, load=5.0, steps=4, out=out)
     stab = {"damping": damping}
     if relaxation_steps is not None:
         stab["relaxation_steps"] = relaxation_steps
     if relax is not None:
         stab["relax"] = relax
+    if relaxation_tolerance is not None:
+        stab["relaxation_tolerance"] = relaxation_tolerance
     scene["solver"]["stabilization"] = stab
     return scene
 
@@ -94,6 +97,28 @@ def test_relaxation_recovers_the_static_cantilever(tmp_path):
         assert r["tip.y"] == pytest.approx(p["tip.y"], rel=1e-6)
     assert 1 <= final_run["stabilization"]["relaxation_steps"] <= 8
     assert every_run["stabilization"]["relaxation_steps"] >= 4  # at least one per step
+
+
+def test_relaxation_tolerance_keeps_some_drag_before_the_last_step(tmp_path):
+    """``relaxation_tolerance: 0.01``: before λ = 1 a state may keep a stabilization force of
+    1 % of the force scale (|reaction| + |load| = 2 × 5 λ N), so fewer repeats; the intermediate
+    tips lie between the unrelaxed and the relaxed ones, and λ = 1 is relaxed to the
+    convergence test: the plain run's tip."""
+    for d in ("plain", "every", "loose", "held"):
+        (tmp_path / d).mkdir()
+    plain, _ = tip_after_run(tmp_path / "plain", cantilever(16, load=5.0, steps=4))
+    every, every_run = tip_after_run(tmp_path / "every", stabilized_cantilever("out", 1.0))
+    held, _ = tip_after_run(tmp_path / "held", stabilized_cantilever("out", 1.0, 0))
+    loose, loose_run = tip_after_run(
+        tmp_path / "loose", stabilized_cantilever("out", 1.0, relaxation_tolerance=0.01))
+    assert loose_run["stabilization"]["relaxation_steps"] < every_run["stabilization"]["relaxation_steps"]
+    assert [r["load_factor"] for r in loose] == [r["load_factor"] for r in plain]
+    for k in range(1, len(plain) - 1):  # 0 < λ < 1
+        # The drag left: at most 1 % of the force scale; more than the relaxed run's.
+        off = abs(loose[k]["tip.y"] - plain[k]["tip.y"])
+        assert abs(every[k]["tip.y"] - plain[k]["tip.y"]) < off < abs(held[k]["tip.y"] - plain[k]["tip.y"])
+    assert loose[-1]["tip.y"] == pytest.approx(plain[-1]["tip.y"], rel=1e-6)
+    assert loose_run["stabilization"]["last_force"] <= 1e-8 * 2 * 5.0
 
 
 def pendulum(out, stabilization=None):

@@ -42,10 +42,13 @@
 #   c = 0.1 they do with the gentler factor (drag 2.2e-2 → 7.8e-3 → 3.6e-3 → 1.1e-3 N in
 #   repeats of 13–24 iterations). Without relaxation (`relax: final`) the drag carries the
 #   braid onto another path: c = 1 stalled at λ = 0.121 (84 N of radial force at λ = 0.1),
-#   c = 0.01 crept at Δλ ≈ 2e-4 by λ = 0.076.
-# - Status: not yet run to λ = 1 (docs/validation.md): with the relaxation repeats a step
-#   costs minutes on 2 ranks and the whole run many hours; it continues from its checkpoint
-#   with `fdpetsc run cases/stepwise/stepwise.yaml --restart`.
+#   c = 0.01 crept at Δλ ≈ 2e-4 by λ = 0.076. Relaxed strictly after every step, a step took
+#   all 8 repeats (half of them failing at 30 iterations) and 5–8 minutes: relaxation_tolerance
+#   0.05 keeps up to 5 % of the force scale of drag before λ = 1 (0.006–0.02 N against 13–29 N
+#   of radial tube force, steps 13–19: no repeat, 21–43 s per step); λ = 1 is relaxed fully.
+# - Status: not yet run to λ = 1 (docs/validation.md): the whole run takes many hours on 2
+#   ranks; it continues from its checkpoint with
+#   `fdpetsc run cases/stepwise/stepwise.yaml --np 2 --restart`.
 # Variants of the braiding angle (the paper's ±4°): stepwise_133.6.yaml, stepwise_141.6.yaml.
 title: stepwise compression (PED, braiding angle 137.6°)
 braid:
@@ -96,7 +99,7 @@ solver:
   max_increment: 0.05
   max_gap_change: 0.003
   line_search: basic
-  stabilization: {damping: 0.1}
+  stabilization: {damping: 0.1, relaxation_tolerance: 0.05}
 output:
   dir: ../../out/stepwise
   every: 5

@@ -49,7 +49,7 @@ solver:
   max_increment: 0.05
   max_gap_change: 0.003
   line_search: basic
-  stabilization: {damping: 0.1}
+  stabilization: {damping: 0.1, relaxation_tolerance: 0.05}
 output:
   dir: ../../out/stepwise_133.6
   every: 5

@@ -441,6 +441,9 @@ class Stabilization:
     damping: float           # c, N/mm² per load step (fdpetsc/stabilization.py)
     relaxation_steps: int    # repeats of a step with c / 10 each
     relax: str = "every_step"  # "every_step" or "final" (only the step reaching λ = 1)
+    # Drag accepted before λ = 1, relative to the convergence test's force scale (None: the
+    # convergence test itself)
+    relaxation_tolerance: Optional[float] = None
 
 
 @_frozen
@@ -1077,13 +1080,17 @@ def _parse_solver(v, p):
 
 def _parse_stabilization(v, p):
     mapping(v, p)
-    keys(v, p, ("damping", "relaxation_steps", "relax"), required=("damping",))
+    keys(v, p, ("damping", "relaxation_steps", "relax", "relaxation_tolerance"),
+         required=("damping",))
     return Stabilization(
         damping=number(v["damping"], join(p, "damping"), gt=0),
         relaxation_steps=integer(_opt(v, "relaxation_steps", "solver.stabilization.relaxation_steps"),
                                  join(p, "relaxation_steps"), ge=0),
         relax=choice(_opt(v, "relax", "solver.stabilization.relax"), join(p, "relax"),
-                     ("every_step", "final")))
+                     ("every_step", "final")),
+        relaxation_tolerance=(number(v["relaxation_tolerance"], join(p, "relaxation_tolerance"),
+                                     gt=0, lt=1)
+                              if "relaxation_tolerance" in v else None))
 
 
 def _parse_output(v, p, sets, base_dir, stem, has_contact):
