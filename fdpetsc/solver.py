@@ -77,6 +77,7 @@ def solver_options(settings, symmetric):
 MUMPS_WORKSPACE_ERRORS = (-8, -9, -17, -20)
 MAX_WORKSPACE_PERCENT = 1000  # ICNTL(14) is raised by doubling up to this
 DIVERGENCE_FACTOR = 1.0e8  # |R| above this multiple of the increment's first residual: diverged
+MAX_FAILED_REPEATS = 2  # relaxation repeats in a row that fail end a step's relaxation (λ < 1)
 MAX_RESOLVES = 5  # re-solves of one step for contact pairs found only at its converged state
 
 
@@ -412,8 +413,11 @@ class LoadStepper:
         ``_drag_tolerance``), at most ``relaxation_steps`` repeats. A
         repeat that does not converge is undone and tried again with the square root of its
         factor (a gentler reduction), a converged one squares it again (down to
-        ``RELAXATION_FACTOR``); the state kept is the last converged one, whose stabilization
-        force is logged. Returns (iterations, |R| history) of the repeats."""
+        ``RELAXATION_FACTOR``); before λ = 1, ``MAX_FAILED_REPEATS`` repeats in a row that do
+        not converge end the relaxation of the step (even a gentler one then seldom does: the
+        repeat must move the braid as far as the drag held it back). The state kept is the
+        last converged one, whose stabilization force is logged. Returns (iterations, |R|
+        history) of the repeats."""
         from fdpetsc.stabilization import RELAXATION_FACTOR
 
         stab = self.problem.stabilization
@@ -421,8 +425,9 @@ class LoadStepper:
         factor = RELAXATION_FACTOR
         force = stab.force()
         tol = self._drag_tolerance(target)
+        failed = 0  # consecutive repeats that did not converge
         for k in range(self.s.stabilization.relaxation_steps):
-            if force <= tol:
+            if force <= tol or (failed >= MAX_FAILED_REPEATS and target < 1.0):
                 break
             U.copy(U_n)  # the state to fall back on
             saved = stab.rebase(self.assembler.view(U), factor)
@@ -438,7 +443,9 @@ class LoadStepper:
                          f"{factor:.3g}) did not converge ({attempt.why()}): back to the state "
                          f"with stabilization force {force:.3e}")
                 factor = math.sqrt(factor)
+                failed += 1
                 continue
+            failed = 0
             history_all += attempt.history
             new = stab.force()
             tol = self._drag_tolerance(target)
@@ -450,9 +457,11 @@ class LoadStepper:
         if force > tol:
             bound = ("the convergence test's" if tol == self._tolerance()
                      else "relaxation_tolerance × the force scale,")
+            after = (f"{failed} repeats in a row did not converge" if failed >= MAX_FAILED_REPEATS
+                     else "the relaxation steps")
             self.log(f"step {step + 1:4d}  λ = {target:.6f}  warning: the stabilization force "
-                     f"{force:.3e} is above {bound} {tol:.3e} after the relaxation steps: this "
-                     "state is not a static equilibrium to that tolerance "
+                     f"{force:.3e} is above {bound} {tol:.3e} after {after}: this state is not "
+                     "a static equilibrium to that tolerance "
                      "(solver.stabilization.relaxation_steps, docs/solver.md)")
         stab.end_relaxation()
         return its_all, history_all

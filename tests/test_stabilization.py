@@ -121,6 +121,36 @@ def test_relaxation_tolerance_keeps_some_drag_before_the_last_step(tmp_path):
     assert loose_run["stabilization"]["last_force"] <= 1e-8 * 2 * 5.0
 
 
+def test_relaxation_of_a_step_before_the_last_ends_after_two_failed_repeats(tmp_path, monkeypatch,
+                                                                           capsys):
+    """Every relaxation repeat is made to fail: before λ = 1 a step's relaxation ends after
+    two in a row (keeping the step's drag, with a warning); at λ = 1 all relaxation_steps are
+    tried."""
+    from petsc4py import PETSc
+
+    from fdpetsc import solver
+
+    (tmp_path / "failing").mkdir()
+    repeats = []
+    original = solver.LoadStepper._solve_step
+
+    def solve_step(self, U, U_n, target, step):
+        if self.problem.stabilization.scale < 1.0:  # a relaxation repeat
+            repeats.append(target)
+            return solver.Attempt(PETSc.SNES.ConvergedReason.DIVERGED_MAX_IT, 0, [1.0])
+        return original(self, U, U_n, target, step)
+
+    monkeypatch.setattr(solver.LoadStepper, "_solve_step", solve_step)
+    rows, run = tip_after_run(tmp_path / "failing", stabilized_cantilever("out", 1.0))
+    log = capsys.readouterr().out
+    lams = [r["load_factor"] for r in rows[1:]]
+    assert lams == [0.25, 0.5, 0.75, 1.0]
+    assert [repeats.count(lam) for lam in lams] == [2, 2, 2, 8]
+    assert log.count("after 2 repeats in a row did not converge") == 3
+    assert log.count("after 8 repeats in a row did not converge") == 1  # λ = 1
+    assert run["stabilization"]["relaxation_steps"] == 0
+
+
 def pendulum(out, stabilization=None):
     """A bar hinged about z at its root (positions and the x, y rotations held), a dead tip
     force −F e_y: a mechanism in its straight reference, where nothing resists the swing."""
