@@ -129,10 +129,12 @@ class Attempt:
             return self.inadmissible
         if not self.finite:
             return "non-finite residual"
-        why = PETSc.SNES.ConvergedReason
-        names = {getattr(why, n): n for n in dir(why) if not n.startswith("_")}
-        name = names.get(self.reason, str(self.reason))
+        name = _SNES_REASONS.get(self.reason, str(self.reason))
         return f"{name}: {self.linear_failure}" if self.linear_failure else name
+
+
+_SNES_REASONS = {getattr(PETSc.SNES.ConvergedReason, n): n
+                 for n in dir(PETSc.SNES.ConvergedReason) if not n.startswith("_")}
 
 
 _USER_OPTIONS = None
@@ -213,7 +215,6 @@ class LoadStepper:
         self.snes = snes
         self.total_iterations = 0
         self.total_cuts = 0
-        self.workspace_raises = 0  # ICNTL(14) doublings after MUMPS ran out of workspace
         self.steps_done = 0
         self.dlam = 1.0 / settings.steps  # the next increment Δλ
 
@@ -313,9 +314,9 @@ class LoadStepper:
         self.snes.setJacobian(self._jacobian, self.assembler.J)
 
     def _linear_solve_failure(self, raise_workspace=False):
-        """Why the last linear solve failed ('' if it did not), after making the next
-        factorization start afresh; with ``raise_workspace``, with more workspace if MUMPS
-        ran out of it.
+        """(why the last linear solve failed or '', whether the workspace was raised), after
+        making the next factorization start afresh; with ``raise_workspace``, with more
+        workspace if MUMPS ran out of it.
 
         MUMPS keeps the error of a failed factorization (INFOG(1) < 0) in its instance, and
         PETSc 3.18 then reports every later factorization of the same pattern as failed, even
@@ -329,31 +330,37 @@ class LoadStepper:
         estimate in percent, is then doubled for the factorizations that follow."""
         ksp = self.snes.getKSP()
         if ksp.getConvergedReason() != PETSc.KSP.ConvergedReason.DIVERGED_PCSETUP_FAILED:
-            return ""
+            return "", False
         pc = ksp.getPC()
-        why = "factorization failed"
+        why, raised = "factorization failed", False
         if pc.getType() in ("lu", "cholesky") and pc.getFactorSolverType() == "mumps":
             factor = pc.getFactorMatrix()
             error, percent = factor.getMumpsInfog(1), factor.getMumpsIcntl(14)
             why += f", MUMPS INFOG(1) = {error}"
             if (raise_workspace and error in MUMPS_WORKSPACE_ERRORS
                     and percent < MAX_WORKSPACE_PERCENT):
-                raised = min(2 * max(percent, 10), MAX_WORKSPACE_PERCENT)
-                _set_option("mat_mumps_icntl_14", raised)
-                why += f" (workspace: ICNTL(14) {percent} → {raised} %)"
-                self.workspace_raises += 1
+                margin = min(2 * max(percent, 10), MAX_WORKSPACE_PERCENT)
+                _set_option("mat_mumps_icntl_14", margin)
+                why += f" (workspace: ICNTL(14) {percent} → {margin} %)"
+                raised = True
         pc.reset()
-        return why
+        return why, raised
+
+    def _predict(self, U_n, target):
+        """Tangent predictor from U_n into ``_dU``; why it failed or ''. One that ran out of
+        workspace is factored again at once with the raised margin."""
+        ksp = self.snes.getKSP()
+        self.assembler.tangent_predictor(U_n, target, ksp, self._dU)
+        failure, raised = self._linear_solve_failure(raise_workspace=True)
+        if raised:  # the same matrix, more workspace
+            self.log(f"tangent predictor at λ = {target:.6f}: {failure}; factoring again")
+            self.assembler.tangent_predictor(U_n, target, ksp, self._dU)
+            failure, _ = self._linear_solve_failure()
+        return failure
 
     def _solve_increment(self, U, U_n, target):
         """Tangent predictor from U_n, then SNES; the Attempt (without admissibility)."""
-        raises = self.workspace_raises
-        self.assembler.tangent_predictor(U_n, target, self.snes.getKSP(), self._dU)
-        failure = self._linear_solve_failure(raise_workspace=True)
-        if failure and self.workspace_raises > raises:  # the same matrix, more workspace
-            self.log(f"tangent predictor at λ = {target:.6f}: {failure}; factoring again")
-            self.assembler.tangent_predictor(U_n, target, self.snes.getKSP(), self._dU)
-            failure = self._linear_solve_failure()
+        failure = self._predict(U_n, target)
         if failure:
             return Attempt(PETSc.SNES.ConvergedReason.DIVERGED_LINEAR_SOLVE, 0, [],
                            f"tangent predictor: {failure}")
@@ -366,7 +373,7 @@ class LoadStepper:
             self.snes.solve(None, U)
         history = [float(v) for v in self.snes.getConvergenceHistory()[0]]
         return Attempt(self.snes.getConvergedReason(), self.snes.getIterationNumber(), history,
-                       self._linear_solve_failure())
+                       self._linear_solve_failure()[0])
 
     def _solve_step(self, U, U_n, target, step):
         """Solve the increment from U_n, again from the start when contact pairs appeared that

@@ -193,8 +193,8 @@ def rotation_jets(psi, qn, l_e, xi_f, xi_m, S, lam, kap):
         # Λ(ξ) = Λ_r exp(Ψ(ξ)) is the nodal triad Λ_a, Λ_r, Λ_b (q or −q: the same Λ).
         k = _force_point_node(xi_f[g])
         if k >= 0:
-            lo, hi = _force_point_variables(xi_f[g])
-            _quat_to_matrix(S[_Q + 4 * k:_Q + 4 * k + 4], lam[g], lo, hi)
+            lo = _FIRST_VARIABLE[k]
+            _quat_to_matrix(S[_Q + 4 * k:_Q + 4 * k + 4], lam[g], lo, lo + 3)
         else:
             _interpolate(xi_f[g], l_e, S, ps, dps)
             _quat_exp(ps, S[_X], S[_CJ], S[_SJ], S[_E:_E + 4])

@@ -79,7 +79,6 @@ class BeamToBeamContact:
         self.pairs = np.zeros((0, 2), dtype=np.int64)  # candidates of this step (owned), by key
         self._slack = np.zeros(0)  # ḡ_lb − g_act of each candidate at the search (−∞: unknown)
         self._xt_search = None  # centerlines of all elements at the search
-        self._in_pattern = None  # candidates in the pattern (None: to be recomputed)
         self._evaluated = self.pairs  # the pairs of the last evaluation (``_last``)
         self._lam = 0.0  # λ of the last evaluation
         self.pattern_pairs = np.zeros((0, 2), dtype=np.int64)
@@ -121,7 +120,6 @@ class BeamToBeamContact:
         """The candidates (sorted by key) and their slacks ḡ_lb − g_act."""
         order = np.argsort(self._key(pairs))
         self.pairs, self._slack = pairs[order], slack[order]
-        self._in_pattern = None
 
     def _key(self, p):
         return p[:, 0] * self.n_el + p[:, 1]
@@ -132,7 +130,6 @@ class BeamToBeamContact:
         if fresh.size:
             self.pattern_pairs = np.unique(np.concatenate([self.pattern_pairs, fresh]), axis=0)
             self.changed = True
-            self._in_pattern = None
         return bool(fresh.size)
 
     def _need_ghosts(self):
@@ -221,9 +218,8 @@ class BeamToBeamContact:
         whose elements moved since the search by δ1 + δ2 ≥ their slack ḡ_lb − g_act. With an
         increment ``dview``, those that it may also bring within ``limit`` of the force
         range: its own control-point bounds added, the slack less ``limit``."""
-        if self._in_pattern is None:
-            self._in_pattern = np.isin(self._key(self.pairs), self._key(self.pattern_pairs))
-        far = np.flatnonzero(~self._in_pattern & (self._slack > limit))
+        in_pattern = np.isin(self._key(self.pairs), self._key(self.pattern_pairs))
+        far = np.flatnonzero(~in_pattern & (self._slack > limit))
         if not far.size:
             return self.pairs
         p = self.pairs[far]

@@ -218,7 +218,7 @@ def test_iterates_skip_only_candidates_out_of_force_range(tmp_path):
                                      pattern[:, 0] * term.n_el + pattern[:, 1])).sum()))
         assert np.array_equal(within.dofs, every.dofs) and within.dofs.shape[0] > 0
         assert np.array_equal(within.r, every.r) and np.array_equal(within.K, every.K)
-        term.pattern_pairs, term._in_pattern = pattern, None  # undo the pattern's growth
+        term.pattern_pairs = pattern  # undo the pattern's growth
     assert counts[0] == counts[1] == n_pattern  # unmoved, or moved less than any slack
     assert n_pattern < counts[2] < counts[3] < n_all == counts[4]
     assert counts[5] < n_all and outside[5] >= 1

@@ -100,10 +100,10 @@ def test_a_predictor_out_of_workspace_is_factored_again(tmp_path, monkeypatch):
     original = solver.LoadStepper._linear_solve_failure
 
     def recording(self, raise_workspace=False):
-        why = original(self, raise_workspace)
+        why, raised = original(self, raise_workspace)
         if not why:
             margins.append(self.snes.getKSP().getPC().getFactorMatrix().getMumpsIcntl(14))
-        return why
+        return why, raised
 
     monkeypatch.setattr(solver.LoadStepper, "_linear_solve_failure", recording)
     code, log, run, last = run_with_zeroed_jacobians(tmp_path, monkeypatch, "raw_jacobian", {1})
