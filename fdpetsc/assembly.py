@@ -4,7 +4,8 @@ Every Term returns dense blocks ``(dofs (m, k), r (m, k), K (m, k, k))``: m cont
 k coupled DOFs each (an element, a contact pair, a coupled node pair). This module
 
 - preallocates the Jacobian exactly from the Terms' block patterns (``setPreallocationCSR``),
-  so assembly causes no mallocs;
+  so assembly causes no mallocs, and adds the blocks straight into its value arrays at
+  positions found once per pattern (``aij_arrays``);
 - imports the DOF values a rank reads but does not own (ghosts: the other wire of a contact
   pair or a coupling) through one PETSc Scatter;
 - rotates the position DOFs of nodes that carry a local frame R (rows e_x, e_y, e_z) into
@@ -22,6 +23,7 @@ import fdpetsc  # noqa: F401  (environment for petsc4py)
 from petsc4py import PETSc
 
 from fdpetsc import rotations
+from fdpetsc.aij_arrays import AIJArrays, add_blocks
 
 
 @dataclass
@@ -275,15 +277,22 @@ def coordinate_sizes(kinematics):
 
 
 @nb.njit(cache=True)
-def _add_abs_matvec(K, m, out):
-    """out += |K| m for every block (no |K| temporary: the beam's are 21 × 21 per element)."""
+def _absolute_terms(K, r, dofs, values, size, additive):
+    """|r_e| + |K_e| m_e of every block, m_e = size + additive |value| at its DOFs (no |K|
+    temporary: the beam's are 21 × 21 per element)."""
     n, k, _ = K.shape
+    out = np.empty((n, k))
+    m = np.empty(k)
     for e in range(n):
+        for j in range(k):
+            d = dofs[e, j]
+            m[j] = size[d] + additive[d] * abs(values[e, j])
         for i in range(k):
-            acc = 0.0
+            acc = abs(r[e, i])
             for j in range(k):
-                acc += abs(K[e, i, j]) * m[e, j]
-            out[e, i] += acc
+                acc += abs(K[e, i, j]) * m[j]
+            out[e, i] = acc
+    return out
 
 
 class Assembler:
@@ -316,6 +325,7 @@ class Assembler:
         self._cache = None
         self.J = None
         self._scatter = None
+        self.direct_insertion = True  # False: every block through MatSetValues (reference)
         self.rebuild_pattern()
 
     # -- pattern and ghosts -------------------------------------------------------------
@@ -335,6 +345,10 @@ class Assembler:
         J.setPreallocationCSR((indptr, indices))
         J.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, True)
         self._pattern_nnz = indices.size
+        self._arrays = AIJArrays.of(J, indptr, indices, self.lo, self.hi)
+        self._positions = {}
+        if self._arrays is not None:
+            self._dirichlet_slots(indptr, indices)
         ghosts = [np.asarray(t.ghost_dofs(), dtype=np.int64) for t in self.terms]
         g = np.unique(np.concatenate(ghosts)) if ghosts else np.zeros(0, dtype=np.int64)
         g = g[(g < self.lo) | (g >= self.hi)]
@@ -347,6 +361,15 @@ class Assembler:
         self._scatter = PETSc.Scatter().create(self.U, is_from, self._ghost_vec, None)
         is_from.destroy()
         return J
+
+    def _dirichlet_slots(self, indptr, indices):
+        """Slots of the entries a Dirichlet condition zeroes (its row or its column) and of
+        the diagonals it sets to 1, as ``zeroRowsColumns(rows, diag=1)`` would."""
+        constrained = np.zeros(self.layout.n_dofs, dtype=bool)
+        constrained[self.dirichlet.dofs] = True
+        in_row = np.repeat(constrained[self.lo:self.hi], np.diff(indptr))
+        self._bc_zero = self._arrays.entry_slots(in_row | constrained[indices])
+        self._bc_diag = self._arrays.positions(self.bc_dofs[:, None]).ravel()
 
     def bc_target(self, lam):
         """Ū(λ) at the constrained DOFs this rank owns."""
@@ -401,11 +424,10 @@ class Assembler:
         """|r_e| + |K_e| m_e of a block, m_e the current sizes of its coordinates (|X| + |u|,
         |t_0| + |Δt|, 1 for ψ): the size of the terms whose sum r_e is, and of the change of
         r_e when every coordinate moves by its own round-off."""
-        out = np.abs(b.r)
-        if b.K is not None and b.dofs.size:
-            m = self._size[b.dofs] + self._additive[b.dofs] * np.abs(view.values(b.dofs))
-            _add_abs_matvec(np.ascontiguousarray(b.K), m, out)
-        return out
+        if b.K is None or b.dofs.size == 0:
+            return np.abs(b.r)
+        return _absolute_terms(np.ascontiguousarray(b.K), b.r, b.dofs, view.values(b.dofs),
+                               self._size, self._additive)
 
     def raw_residual(self, X, F, lam):
         """F = f_int + f_contact + f_coupling − f_ext on every DOF; keeps the reactions, the
@@ -467,17 +489,55 @@ class Assembler:
         with self.timers.section("assembly"):
             self.refresh_pattern()  # J is self.J: the blocks may reach beyond its pattern
             J.zeroEntries()
-            for b in blocks:
-                if b.K is None or b.dofs.size == 0:
-                    continue
-                d = np.ascontiguousarray(b.dofs, dtype=PETSc.IntType)
-                J.setValuesRCV(d, d, np.ascontiguousarray(b.K), addv=PETSc.InsertMode.ADD_VALUES)
+            arrays = self._direct_arrays(J)
+            blocks = [(i, b) for i, b in enumerate(blocks) if b.K is not None and b.dofs.size]
+            if arrays is not None:
+                slots = {i: self._block_slots(i, b.dofs) for i, b in blocks}
+                with arrays.values() as (a, b_vals):
+                    for i, b in blocks:
+                        add_blocks(np.ascontiguousarray(b.K), slots[i][0], a, b_vals)
+            for i, b in blocks:
+                d, K = b.dofs, np.ascontiguousarray(b.K)
+                if arrays is not None:
+                    # Only the blocks reaching rows of other ranks, their owned rows zeroed
+                    # (added above): those entries need the assembly's communication.
+                    crossing = slots[i][1]
+                    if not crossing.any():
+                        continue
+                    owned = (d[crossing] >= self.lo) & (d[crossing] < self.hi)
+                    d, K = d[crossing], K[crossing] * ~owned[:, :, None]
+                d = np.ascontiguousarray(d, dtype=PETSc.IntType)
+                J.setValuesRCV(d, d, np.ascontiguousarray(K), addv=PETSc.InsertMode.ADD_VALUES)
             J.assemble()
+
+    def _direct_arrays(self, J):
+        """The value arrays blocks are added to directly, if J is the Mat they belong to."""
+        if self.direct_insertion and self._arrays is not None and J.handle == self.J.handle:
+            return self._arrays
+        return None
+
+    def _block_slots(self, i, dofs):
+        """(slots, crossing) of block list i: its entries' slots in the Mat's arrays and
+        which blocks reach rows of other ranks; found again only when its DOFs changed (the
+        beam's never do between pattern rebuilds)."""
+        known = self._positions.get(i)
+        if known is None or known[0].shape != dofs.shape or not np.array_equal(known[0], dofs):
+            pos = self._arrays.positions(dofs)
+            known = (dofs.copy(), pos, (pos[:, :, 0] < 0).any(axis=1))
+            self._positions[i] = known
+        return known[1:]
 
     def jacobian(self, X, J, lam):
         self.raw_jacobian(X, J, lam)
         with self.timers.section("assembly"):
-            J.zeroRowsColumns(self.bc_dofs.astype(PETSc.IntType), diag=1.0)
+            if self._direct_arrays(J) is not None:
+                with self._arrays.values() as (a, b):
+                    for slots, value in ((self._bc_zero, 0.0), (self._bc_diag, 1.0)):
+                        in_a = slots < a.size
+                        a[slots[in_a]] = value
+                        b[slots[~in_a] - a.size] = value
+            else:
+                J.zeroRowsColumns(self.bc_dofs.astype(PETSc.IntType), diag=1.0)
 
     def tangent_predictor(self, X, lam_new, ksp, dX):
         """dX solving K_ff dX_f = −R_f(X; λ_new) − K_fc ΔŪ_c with dX_c = ΔŪ_c = Ū(λ_new) − X_c,

@@ -85,13 +85,14 @@ def _add_variant_commands(sub):
                     help="run every run on N MPI ranks")
 
 
-def mpirun_command(n, argv):
-    """The mpirun invocation that runs ``fdpetsc argv`` on n ranks here."""
+def mpirun_command(n, argv, module="fdpetsc"):
+    """The mpirun invocation that runs ``python -m MODULE argv`` (the CLI by default) on n
+    ranks here."""
     mpirun = shutil.which("mpirun") or "mpirun"
     cmd = [mpirun, "-n", str(n)]
     if n > (os.cpu_count() or 1):
         cmd.append("--oversubscribe")
-    return cmd + [sys.executable, "-m", "fdpetsc"] + argv
+    return cmd + [sys.executable, "-m", module] + argv
 
 
 def _relaunch(args, argv):

@@ -13,6 +13,17 @@ CENTERLINE_DOFS = np.array([0, 1, 2, 6, 7, 8, 9, 10, 11, 15, 16, 17], dtype=np.i
 
 
 @nb.njit(cache=True)
+def first_derivative_weights(xi, l_e, d1):
+    """d1 (4,) ← the weights of [x_a, t_a, x_b, t_b] in dr/dξ (no allocation: the beam
+    kernel calls this at every force point of every element)."""
+    h = 0.5 * l_e
+    d1[0] = 0.25 * (-3.0 + 3.0 * xi**2)
+    d1[1] = h * 0.25 * (-1.0 - 2.0 * xi + 3.0 * xi**2)
+    d1[2] = 0.25 * (3.0 - 3.0 * xi**2)
+    d1[3] = h * 0.25 * (-1.0 + 2.0 * xi + 3.0 * xi**2)
+
+
+@nb.njit(cache=True)
 def shape(xi, l_e):
     """Weights (4,) of [x_a, t_a, x_b, t_b] in r(ξ) and their first and second ξ-derivatives."""
     h = 0.5 * l_e
@@ -23,10 +34,7 @@ def shape(xi, l_e):
     n[1] = h * 0.25 * (1.0 - xi - xi**2 + xi**3)
     n[2] = 0.25 * (2.0 + 3.0 * xi - xi**3)
     n[3] = h * 0.25 * (-1.0 - xi + xi**2 + xi**3)
-    d1[0] = 0.25 * (-3.0 + 3.0 * xi**2)
-    d1[1] = h * 0.25 * (-1.0 - 2.0 * xi + 3.0 * xi**2)
-    d1[2] = 0.25 * (3.0 - 3.0 * xi**2)
-    d1[3] = h * 0.25 * (-1.0 + 2.0 * xi + 3.0 * xi**2)
+    first_derivative_weights(xi, l_e, d1)
     d2[0] = 1.5 * xi
     d2[1] = h * 0.25 * (-2.0 + 6.0 * xi)
     d2[2] = -1.5 * xi

@@ -10,6 +10,13 @@ contiguous range of 6, and those of a nodal triad on its node's 3):
     Λ(ξ) = Λ_r exp(Ψ(ξ))                            at the force points
     K(ξ) = Tᵀ(Ψ) Ψ' = Ψ' − a Ψ×Ψ' + b Ψ×(Ψ×Ψ')       at the moment points (material curvature)
 
+K depends on ψ only through (Ψ_a, Ψ_b) ∈ R⁶: its jets are taken over those 6 coordinates
+(cheaper than over 9), the moment energy's gradient G and Hessian H in Ψ-space summed over
+the moment points, and carried to ψ once per element by the chain rule with the jets of
+Ψ_a, Ψ_b (J = ∂Ψ/∂ψ, 6 × 9):
+
+    ∂Π_M/∂ψ = Jᵀ G,   ∂²Π_M/∂ψ² = Jᵀ H J + Σ_m G_m ∂²Ψ_m/∂ψ².
+
 Centerline terms enter linearly (r' = B q_p), so the element energy
 
     Π_e = Σ_g w_g (l_e/2) ½ Γᵀ C_F Γ + Σ_g w_g (l_e/2) ½ Kᵀ C_M K,   Γ = Λᵀ r' − Γ0,
@@ -21,7 +28,7 @@ import numba as nb
 import numpy as np
 
 from . import _jets as J
-from ._hermite import CENTERLINE_DOFS, shape
+from ._hermite import CENTERLINE_DOFS, first_derivative_weights
 
 NJ = J.NJ
 # The element DOFs of the jets' variables, in their order (ψ_a, ψ_m, ψ_b); ``psi`` and ``qn``
@@ -47,7 +54,8 @@ _DR = 52      # Ψ×(Ψ×Ψ')
 _AJ = 55      # a(x)
 _BJ = 56      # b(x)
 _QG = 57      # quaternion of Λ(ξ)
-_N_SCRATCH = 61
+_PV = 61      # Ψ_a, Ψ_b seeded as the 6 variables of the moment points' jets
+_N_SCRATCH = 67
 
 
 @nb.njit(cache=True)
@@ -58,13 +66,13 @@ def _dot(a, b, out, lo=0, hi=J.NV):
 
 
 @nb.njit(cache=True)
-def _cross(a, b, out):
+def _cross(a, b, out, lo=0, hi=J.NV):
     for i in range(3):
         j = (i + 1) % 3
         k = (i + 2) % 3
         J.zero(out[i])
-        J.fma(1.0, a[j], b[k], out[i])
-        J.fma(-1.0, a[k], b[j], out[i])
+        J.fma(1.0, a[j], b[k], out[i], lo, hi)
+        J.fma(-1.0, a[k], b[j], out[i], lo, hi)
 
 
 @nb.njit(cache=True)
@@ -161,8 +169,9 @@ def _force_point_variables(xi):
 
 @nb.njit(cache=True)
 def rotation_jets(psi, qn, l_e, xi_f, xi_m, S, lam, kap):
-    """Jets of Λ(ξ_g) at the force points (lam (nF, 9, NJ), row-major Λ_ij) and of the raw
-    curvature Tᵀ(Ψ)Ψ' at the moment points (kap (nM, 3, NJ)); S is the scratch array."""
+    """Jets of Λ(ξ_g) over ψ at the force points (lam (nF, 9, NJ), row-major Λ_ij), of the
+    raw curvature Tᵀ(Ψ)Ψ' over (Ψ_a, Ψ_b) at the moment points (kap (nM, 3, NJ), variables
+    0 … 5), and of Ψ_a, Ψ_b over ψ (S[_PSI:_PSI + 6]); S is the scratch array."""
     for k in range(3):
         for c in range(3):
             J.seed(psi[3 * k + c], _FIRST_VARIABLE[k] + c, S[_P + 3 * k + c])
@@ -196,33 +205,37 @@ def rotation_jets(psi, qn, l_e, xi_f, xi_m, S, lam, kap):
             lo = _FIRST_VARIABLE[k]
             _quat_to_matrix(S[_Q + 4 * k:_Q + 4 * k + 4], lam[g], lo, lo + 3)
         else:
-            _interpolate(xi_f[g], l_e, S, ps, dps)
+            _interpolate(xi_f[g], l_e, S[_PSI:_PSI + 3], S[_PSI + 3:_PSI + 6], 0, 6, 3, 9, ps, dps)
             _quat_exp(ps, S[_X], S[_CJ], S[_SJ], S[_E:_E + 4])
             _qmul(qr, S[_E:_E + 4], S[_QG:_QG + 4])
             _quat_to_matrix(S[_QG:_QG + 4], lam[g])
+    # The moment points: jets over the 6 variables (Ψ_a, Ψ_b).
+    for i in range(6):
+        J.seed(S[_PSI + i, 0], i, S[_PV + i])
     for g in range(xi_m.shape[0]):
-        _interpolate(xi_m[g], l_e, S, ps, dps)
+        _interpolate(xi_m[g], l_e, S[_PV:_PV + 3], S[_PV + 3:_PV + 6], 0, 3, 3, 6, ps, dps)
         if xi_m[g] == 0.0:
             # Ψ(0) = 0 identically (Ψ_m = 0), so Tᵀ(Ψ)Ψ' = Ψ'.
             for i in range(3):
                 kap[g, i] = dps[i]
             continue
-        _cross(ps, dps, S[_CR:_CR + 3])
-        _cross(ps, S[_CR:_CR + 3], S[_DR:_DR + 3])
-        _dot(ps, ps, S[_X])
+        _cross(ps, dps, S[_CR:_CR + 3], 0, 6)
+        _cross(ps, S[_CR:_CR + 3], S[_DR:_DR + 3], 0, 6)
+        _dot(ps, ps, S[_X], 0, 6)
         a0, a1, a2 = J.coef_a(S[_X, 0])
         b0, b1, b2 = J.coef_b(S[_X, 0])
-        J.apply(a0, a1, a2, S[_X], S[_AJ])
-        J.apply(b0, b1, b2, S[_X], S[_BJ])
+        J.apply(a0, a1, a2, S[_X], S[_AJ], 0, 6)
+        J.apply(b0, b1, b2, S[_X], S[_BJ], 0, 6)
         for i in range(3):
             kap[g, i] = dps[i]
-            J.fma(-1.0, S[_AJ], S[_CR + i], kap[g, i])
-            J.fma(1.0, S[_BJ], S[_DR + i], kap[g, i])
+            J.fma(-1.0, S[_AJ], S[_CR + i], kap[g, i], 0, 6)
+            J.fma(1.0, S[_BJ], S[_DR + i], kap[g, i], 0, 6)
 
 
 @nb.njit(cache=True)
-def _interpolate(xi, l_e, S, ps, dps):
-    """Ψ(ξ) = L_a Ψ_a + L_b Ψ_b and Ψ' = (2/l_e)(L_a,ξ Ψ_a + L_b,ξ Ψ_b) (Ψ_m = 0)."""
+def _interpolate(xi, l_e, psi_a, psi_b, lo_a, hi_a, lo_b, hi_b, ps, dps):
+    """Ψ(ξ) = L_a Ψ_a + L_b Ψ_b and Ψ' = (2/l_e)(L_a,ξ Ψ_a + L_b,ξ Ψ_b) (Ψ_m = 0), the jets
+    of Ψ_a depending on the variables lo_a … hi_a − 1, those of Ψ_b on lo_b … hi_b − 1."""
     la = 0.5 * xi * (xi - 1.0)
     lb = 0.5 * xi * (xi + 1.0)
     dla = (xi - 0.5) * 2.0 / l_e
@@ -230,22 +243,22 @@ def _interpolate(xi, l_e, S, ps, dps):
     for i in range(3):
         J.zero(ps[i])
         J.zero(dps[i])
-        J.axpy(la, S[_PSI + i], ps[i], 0, 6)
-        J.axpy(lb, S[_PSI + 3 + i], ps[i], 3, 9)
-        J.axpy(dla, S[_PSI + i], dps[i], 0, 6)
-        J.axpy(dlb, S[_PSI + 3 + i], dps[i], 3, 9)
+        J.axpy(la, psi_a[i], ps[i], lo_a, hi_a)
+        J.axpy(lb, psi_b[i], ps[i], lo_b, hi_b)
+        J.axpy(dla, psi_a[i], dps[i], lo_a, hi_a)
+        J.axpy(dlb, psi_b[i], dps[i], lo_b, hi_b)
 
 
 @nb.njit(cache=True)
-def _tangent_weights(xt, l_e, xi):
-    """b_k = (2/l_e) ∂N_k/∂ξ (r' = Σ_k b_k [x_a, t_a, x_b, t_b]_k) and r'(ξ)."""
-    _, d1, _ = shape(xi, l_e)
-    b = d1 * (2.0 / l_e)
-    rp = np.zeros(3)
+def _tangent_weights(xt, l_e, xi, b, rp):
+    """b_k ← (2/l_e) ∂N_k/∂ξ (r' = Σ_k b_k [x_a, t_a, x_b, t_b]_k) and rp ← r'(ξ)."""
+    first_derivative_weights(xi, l_e, b)
     for k in range(4):
-        for c in range(3):
+        b[k] *= 2.0 / l_e
+    for c in range(3):
+        rp[c] = 0.0
+        for k in range(4):
             rp[c] += b[k] * xt[3 * k + c]
-    return b, rp
 
 
 @nb.njit(cache=True)
@@ -265,6 +278,35 @@ def _alloc(n_f, n_m):
 
 
 @nb.njit(cache=True)
+def _moment_energy_to_psi(g, h, psi_jets, jac, hj, fr, krr):
+    """fr += Jᵀ g and krr += Jᵀ H J + Σ_m g_m ∂²Ψ_m/∂ψ², with g, H (upper triangle) the
+    gradient and Hessian of the moment energy in (Ψ_a, Ψ_b) and J = ∂Ψ/∂ψ from psi_jets."""
+    for m in range(6):
+        for al in range(J.NV):
+            jac[m, al] = psi_jets[m, 1 + al]
+        for n in range(m):
+            h[m, n] = h[n, m]
+    for m in range(6):
+        for be in range(J.NV):
+            v = 0.0
+            for n in range(6):
+                v += h[m, n] * jac[n, be]
+            hj[m, be] = v
+    for al in range(J.NV):
+        v = 0.0
+        for m in range(6):
+            v += g[m] * jac[m, al]
+        fr[al] += v
+        for be in range(al, J.NV):
+            v = 0.0
+            for m in range(6):
+                v += jac[m, al] * hj[m, be] + g[m] * J.hess(psi_jets[m], al, be)
+            krr[al, be] += v
+            if be != al:
+                krr[be, al] += v
+
+
+@nb.njit(cache=True)
 def force_and_tangent(xt, psi, qn, l_e, gamma0, kappa0, cf, cm, xi_f, w_f, xi_m, w_m,
                       f_out, k_out):
     """f = ∂Π_e/∂q and K = ∂²Π_e/∂q² of every element, in the 21-DOF element order."""
@@ -278,6 +320,12 @@ def force_and_tangent(xt, psi, qn, l_e, gamma0, kappa0, cf, cm, xi_f, w_f, xi_m,
     lam_v = np.empty((3, 3))
     n = np.empty(3)
     lam_n = np.empty(3)
+    b = np.empty(4)
+    rp = np.empty(3)
+    gpsi = np.empty(6)
+    hpsi = np.empty((6, 6))
+    jac = np.empty((6, J.NV))
+    hj = np.empty((6, J.NV))
     for e in range(ne):
         le = l_e[e]
         rotation_jets(psi[e], qn[e], le, xi_f, xi_m, S, lam, kap)
@@ -288,7 +336,7 @@ def force_and_tangent(xt, psi, qn, l_e, gamma0, kappa0, cf, cm, xi_f, w_f, xi_m,
         krr[:] = 0.0
         for g in range(xi_f.shape[0]):
             wh = w_f[g] * 0.5 * le
-            b, rp = _tangent_weights(xt[e], le, xi_f[g])
+            _tangent_weights(xt[e], le, xi_f[g], b, rp)
             lo, hi = _force_point_variables(xi_f[g])
             _gamma(lam[g], rp, gamma0[e, g], gam, lo, hi)
             for i in range(3):
@@ -327,15 +375,19 @@ def force_and_tangent(xt, psi, qn, l_e, gamma0, kappa0, cf, cm, xi_f, w_f, xi_m,
                         v += (cf[e, i] * gam[i, 1 + al] * gam[i, 1 + be]
                               + n[i] * J.hess(gam[i], al, be))
                     krr[al, be] += wh * v
+        gpsi[:] = 0.0
+        hpsi[:] = 0.0
         for g in range(xi_m.shape[0]):
             wh = w_m[g] * 0.5 * le
             for i in range(3):
                 mi = cm[e, i] * (kap[g, i, 0] - kappa0[e, g, i])
-                for al in range(9):
-                    fr[al] += wh * mi * kap[g, i, 1 + al]
-                    for be in range(9):
-                        krr[al, be] += wh * (cm[e, i] * kap[g, i, 1 + al] * kap[g, i, 1 + be]
-                                             + mi * J.hess(kap[g, i], al, be))
+                for al in range(6):
+                    da = kap[g, i, 1 + al]
+                    gpsi[al] += wh * mi * da
+                    for be in range(al, 6):
+                        hpsi[al, be] += wh * (cm[e, i] * da * kap[g, i, 1 + be]
+                                              + mi * J.hess(kap[g, i], al, be))
+        _moment_energy_to_psi(gpsi, hpsi, S[_PSI:_PSI + 6], jac, hj, fr, krr)
         for a in range(12):
             pa = CENTERLINE_DOFS[a]
             f_out[e, pa] = fp[a]
@@ -356,10 +408,12 @@ def force_and_tangent(xt, psi, qn, l_e, gamma0, kappa0, cf, cm, xi_f, w_f, xi_m,
 def strains(xt, psi, qn, l_e, gamma0, kappa0, xi_f, xi_m, gamma_out, kappa_out):
     """Γ = Λᵀ r' − Γ0 at the force points and K = Tᵀ(Ψ)Ψ' − K0 at the moment points."""
     S, lam, kap, gam = _alloc(xi_f.shape[0], xi_m.shape[0])
+    b = np.empty(4)
+    rp = np.empty(3)
     for e in range(xt.shape[0]):
         rotation_jets(psi[e], qn[e], l_e[e], xi_f, xi_m, S, lam, kap)
         for g in range(xi_f.shape[0]):
-            _, rp = _tangent_weights(xt[e], l_e[e], xi_f[g])
+            _tangent_weights(xt[e], l_e[e], xi_f[g], b, rp)
             _gamma(lam[g], rp, gamma0[e, g], gam)
             for i in range(3):
                 gamma_out[e, g, i] = gam[i, 0]

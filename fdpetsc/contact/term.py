@@ -21,8 +21,8 @@ Search and ownership:
   re-preallocates the Jacobian in place before inserting its tangent, so no pair is dropped,
   the Newton step is exact and there are no mallocs. At a step's start the pattern is
   re-created from the near pairs only when it must grow, which also drops stale pairs;
-- a Newton iterate evaluates the pattern's pairs and those of the other candidates whose
-  elements moved far enough since the search to reach the force range: every point of an
+- a Newton iterate evaluates the candidates (in the pattern or not) whose elements moved
+  far enough since the search to reach the force range: every point of an
   element moved at most δ_e, the largest displacement of its Bézier control points
   (``search.element_displacements``), so a pair with δ1 + δ2 < ḡ_lb − g_act (ḡ_lb its gap
   bound at the search) has no force and is skipped, exactly. At the converged state of a
@@ -214,12 +214,12 @@ class BeamToBeamContact:
             min_angle=np.radians(self.s.min_angle))
 
     def _within_reach(self, view, dview=None, limit=0.0):
-        """The candidates that may have force at this state: the pattern's, and the others
-        whose elements moved since the search by δ1 + δ2 ≥ their slack ḡ_lb − g_act. With an
-        increment ``dview``, those that it may also bring within ``limit`` of the force
-        range: its own control-point bounds added, the slack less ``limit``."""
-        in_pattern = np.isin(self._key(self.pairs), self._key(self.pattern_pairs))
-        far = np.flatnonzero(~in_pattern & (self._slack > limit))
+        """The candidates that may have force at this state: those whose elements moved
+        since the search by δ1 + δ2 ≥ their slack ḡ_lb − g_act (every point of an element
+        moved by at most its δ, so the others' gaps are still > g_act). With an increment
+        ``dview``, those that it may also bring within ``limit`` of the force range: its own
+        control-point bounds added, the slack less ``limit``."""
+        far = np.flatnonzero(self._slack > limit)
         if not far.size:
             return self.pairs
         p = self.pairs[far]

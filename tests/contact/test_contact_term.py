@@ -178,7 +178,7 @@ def test_braid_search_finds_every_crossing(tmp_path):
     view = problem.assembler.view(problem.assembler.U)
     term.begin_step(view, 0.0)
     problem.assembler.rebuild_pattern()
-    term.evaluate(problem.assembler.view(problem.assembler.U), 0.0, False)
+    term.evaluate(problem.assembler.view(problem.assembler.U), 0.0, False, every_candidate=True)
     found = np.isin(term._last.status, (STATUS_ACTIVE, STATUS_INACTIVE)).sum()
     # Opposite-family wires cross where t l_h sin β / r_fd = jπ/n_w; j = 0 is the wire start.
     per_wire = math.floor(l * math.tan(beta) * n_w / (math.pi * r))

@@ -184,8 +184,8 @@ def test_pattern_growth_on_two_ranks(tmp_path):
 
 
 def test_iterates_skip_only_candidates_out_of_force_range(tmp_path):
-    """A Newton iterate evaluates the pattern's pairs and the other candidates whose elements
-    moved since the search by more than their slack (gap bound − g_act): at random states of
+    """A Newton iterate evaluates the candidates whose elements moved since the search by more
+    than their slack (gap bound − g_act): at random states of
     the small braid, from unmoved to moved far beyond the margin, the active pairs and their
     residuals and tangents are exactly those of evaluating every candidate, also where a pair
     outside the pattern is active and other candidates are skipped."""
@@ -219,6 +219,8 @@ def test_iterates_skip_only_candidates_out_of_force_range(tmp_path):
         assert np.array_equal(within.dofs, every.dofs) and within.dofs.shape[0] > 0
         assert np.array_equal(within.r, every.r) and np.array_equal(within.K, every.K)
         term.pattern_pairs = pattern  # undo the pattern's growth
-    assert counts[0] == counts[1] == n_pattern  # unmoved, or moved less than any slack
-    assert n_pattern < counts[2] < counts[3] < n_all == counts[4]
+    # Unmoved: the candidates whose gap bound is already in the force range (slack ≤ 0),
+    # fewer than the pattern's; then more the further the wires moved.
+    assert counts[0] == int((term._slack <= 0).sum()) < n_pattern
+    assert counts[0] < counts[1] < counts[2] < counts[3] < n_all == counts[4]
     assert counts[5] < n_all and outside[5] >= 1

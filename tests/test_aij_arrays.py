@@ -1,0 +1,89 @@
+"""Blocks added straight into the AIJ value arrays (fdpetsc/aij_arrays.py) give the Jacobian
+MatSetValues gives, entry for entry, with and without the Dirichlet rows and columns, on one
+rank and on two (where contact pairs between wires of both ranks take the communicating
+path): a braid in a tube at a perturbed state with wire–wire contact, tube contact and
+couplings active."""
+import json
+import sys
+
+import numpy as np
+import pytest
+
+import fdpetsc  # noqa: F401
+from petsc4py import PETSc
+
+from tests.conftest import ROOT, write_scene
+from tests.test_factorization import braid_in_tube
+
+
+def compare(path):
+    """Largest |J_direct − J_setvalues| / ‖J‖∞ of the raw and the constrained Jacobian, the
+    number of blocks reaching another rank's rows, and the Jacobian's nnz."""
+    from fdpetsc.driver import prepare
+
+    _, _, problem, _, _ = prepare(path)
+    asm = problem.assembler
+    U = asm.U.duplicate()
+    U.setArray(2e-3 * np.random.default_rng(1).standard_normal(U.getLocalSize()))
+    asm.impose_dirichlet(U, 1.0)
+    problem.begin_step(U, 1.0)
+    out = {}
+    for name in ("raw_jacobian", "jacobian"):
+        mats = []
+        for direct in (True, False):
+            asm.direct_insertion = direct
+            asm.invalidate()
+            getattr(asm, name)(U, asm.J, 1.0)
+            mats.append(asm.J.copy())
+        diff = mats[0].copy()
+        diff.axpy(-1.0, mats[1], structure=PETSc.Mat.Structure.SAME_NONZERO_PATTERN)
+        out[name] = diff.norm(PETSc.NormType.INFINITY) / mats[1].norm(PETSc.NormType.INFINITY)
+    asm.direct_insertion = True
+    crossing = sum(int(c[2].sum()) for c in asm._positions.values())
+    out["crossing_blocks"] = PETSc.COMM_WORLD.tompi4py().allreduce(crossing)
+    out["nnz"] = int(asm.J.getInfo(PETSc.Mat.InfoType.GLOBAL_SUM)["nz_used"])
+    out["direct"] = asm._arrays is not None
+    return out
+
+
+@pytest.fixture(scope="module")
+def scene_path(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("aij")
+    return write_scene(tmp, braid_in_tube(tmp / "out"))
+
+
+def test_direct_insertion_equals_matsetvalues_on_one_rank(scene_path):
+    r = compare(scene_path)
+    assert r["direct"]
+    assert r["raw_jacobian"] < 1e-15 and r["jacobian"] < 1e-15, r
+    assert r["crossing_blocks"] == 0
+
+
+def test_direct_insertion_equals_matsetvalues_on_two_ranks(scene_path):
+    import subprocess
+
+    from fdpetsc.cli import mpirun_command
+
+    p = subprocess.run(mpirun_command(2, [scene_path], module="tests.test_aij_arrays"),
+                       capture_output=True, text=True, timeout=300, cwd=ROOT,
+                       env=fdpetsc._env.configure_environment(dict(__import__("os").environ)))
+    assert p.returncode == 0, p.stderr
+    r = json.loads(p.stdout.strip().splitlines()[-1])
+    assert r["direct"] and r["crossing_blocks"] > 0, r
+    assert r["raw_jacobian"] < 1e-15 and r["jacobian"] < 1e-15, r
+
+
+def test_a_block_outside_the_pattern_is_an_error(scene_path):
+    from fdpetsc.driver import prepare
+
+    _, _, problem, _, _ = prepare(scene_path)
+    arrays = problem.assembler._arrays
+    n = problem.assembler.layout.n_dofs
+    with pytest.raises(RuntimeError, match="outside the Jacobian's pattern"):
+        arrays.positions(np.array([[0, n - 1]]))
+
+
+if __name__ == "__main__":
+    result = compare(sys.argv[1])
+    if PETSc.COMM_WORLD.getRank() == 0:
+        print(json.dumps(result))
