@@ -26,7 +26,8 @@ import numpy as np
 import fdpetsc  # noqa: F401
 from petsc4py import PETSc
 
-from fdpetsc.reductions import global_max
+from fdpetsc import residual_report
+from fdpetsc.reductions import global_max, global_min
 
 DEFAULT_PETSC_OPTIONS = {
     "snes_type": "newtonls",
@@ -473,6 +474,17 @@ class LoadStepper:
         stab.end_relaxation()
         return its_all, history_all
 
+    def _where_unbalanced(self, U, target, attempt):
+        """For the log of an attempt that did not converge to a finite state: the nodes with
+        the largest residual at its last iterate U and the Terms it comes from
+        (``residual_report``); '' for a converged but inadmissible state or a non-finite one."""
+        if attempt.inadmissible or not attempt.finite:
+            return ""
+        if not global_min(self.problem.comm.tompi4py(),
+                          int(np.isfinite(U.getArray(readonly=True)).all())):
+            return ""
+        return residual_report.describe(residual_report.largest_residuals(self.problem, U, target))
+
     # stepping ---------------------------------------------------------------------------------
     def run(self):
         s = self.s
@@ -520,6 +532,7 @@ class LoadStepper:
                 if self.on_step is not None:
                     self.on_step(rec)
             else:
+                where = self._where_unbalanced(U, target, attempt)
                 U_n.copy(U)
                 self.problem.reject_step()
                 self.total_cuts += 1
@@ -529,6 +542,9 @@ class LoadStepper:
                 status = "rejected" if attempt.inadmissible else "not converged"
                 self.log(f"step {step + 1:4d}  λ = {target:.6f}  {status} ({reason_name}, "
                          f"{its} iterations): cutting Δλ {dlam:.3e} → {new:.3e}")
+                if where:
+                    self.log(f"step {step + 1:4d}  λ = {target:.6f}  largest residuals of the "
+                             f"last iterate: {where}")
                 if new < s.min_step or consecutive_cuts > s.max_cuts:
                     limit = (f"below min_step = {s.min_step:g}" if new < s.min_step
                              else f"more than max_cuts = {s.max_cuts} consecutive cuts")
