@@ -16,9 +16,10 @@ petsc4py 3.18 wraps neither ``MatSeqAIJGetArray`` nor ``MatMPIAIJGetSeqAIJ`` (no
 assembly of later PETSc): they are called through ctypes on the library petsc4py loaded.
 Entries in rows another rank owns (a contact pair between wires of two ranks) have no place
 in this rank's arrays: they still go through ``MatSetValues`` and the assembly's
-communication. Writing the arrays does not change the Mat's object state; the caller's
-``MatAssemblyEnd`` (or ``MatZeroEntries``) does, which is what tells the factorization that
-the values changed.
+communication. Writing the arrays of an MPIAIJ Mat does not change its object state (the
+restore raises the state of the SeqAIJ blocks only), and the state is what tells the
+factorization that the values changed: after writing, the caller raises it
+(``Mat.stateIncrease``, or ``MatAssemblyEnd``).
 """
 import ctypes
 import functools
@@ -91,16 +92,19 @@ class AIJArrays:
             self.slot[:] = np.arange(self.n_a)
         self.n_b = indices.size - self.n_a
         stored = int(J.getInfo(PETSc.Mat.InfoType.LOCAL)["nz_used"])
-        if stored != self.indices.size:
-            raise RuntimeError(f"the Mat stores {stored} entries in its owned rows, its "
-                               f"preallocation has {self.indices.size}")
+        wrong = J.getComm().tompi4py().allreduce(int(stored != indices.size))
+        if wrong:  # on every rank, so that none waits in a collective
+            raise RuntimeError(f"the Mat stores {stored} entries in the owned rows of this "
+                               f"rank, its preallocation has {indices.size} ({wrong} ranks "
+                               "differ)")
 
     @classmethod
     def of(cls, J, indptr, indices, lo, hi):
-        """The arrays of J, or None when J is not (Seq|MPI)AIJ or PETSc's library cannot be
-        reached (then blocks go through MatSetValues)."""
+        """The arrays of J, or None when J is not (Seq|MPI)AIJ of real doubles or PETSc's
+        library cannot be reached (then blocks go through MatSetValues)."""
         lib = petsc_library()
-        if lib is None or J.getType() not in (PETSc.Mat.Type.SEQAIJ, PETSc.Mat.Type.MPIAIJ):
+        if (lib is None or PETSc.ScalarType is not np.float64
+                or J.getType() not in (PETSc.Mat.Type.SEQAIJ, PETSc.Mat.Type.MPIAIJ)):
             return None
         return cls(J, indptr, indices, lo, hi, lib)
 

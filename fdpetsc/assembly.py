@@ -536,6 +536,7 @@ class Assembler:
                         in_a = slots < a.size
                         a[slots[in_a]] = value
                         b[slots[~in_a] - a.size] = value
+                J.stateIncrease()  # new values for whatever factors J next
             else:
                 J.zeroRowsColumns(self.bc_dofs.astype(PETSc.IntType), diag=1.0)
 

@@ -31,18 +31,27 @@ def node_arc_lengths(layout, l_e):
 
 
 def largest_residuals(problem, X, lam, count=3):
-    """The ``count`` nodes with the largest |R_node| at X (collective; every rank gets them)."""
+    """The ``count`` nodes with the largest |R_node| at X (collective; every rank gets them);
+    none if a Term's evaluation raised on any rank (the report is for a log line)."""
     asm, model = problem.assembler, problem.model
     layout = model.layout
+    mpi = problem.comm.tompi4py()
     view = asm.view(X)
     n = layout.n_dofs
     parts = np.zeros((len(problem.terms), n))
-    for k, term in enumerate(problem.terms):
-        for b in term.evaluate(view, lam, False):
-            b = asm.frames.to_local(b)  # the Dirichlet rows are in the nodes' frames
-            np.add.at(parts[k], b.dofs.ravel(), b.r.ravel())
-    asm.invalidate()  # the Terms now hold this evaluation, not the solver's last one
-    parts = problem.comm.tompi4py().allreduce(parts)
+    try:  # a log line must not end the run, nor leave a rank alone in a collective
+        for k, term in enumerate(problem.terms):
+            for b in term.evaluate(view, lam, False):
+                b = asm.frames.to_local(b)  # the Dirichlet rows are in the nodes' frames
+                np.add.at(parts[k], b.dofs.ravel(), b.r.ravel())
+        failed = 0
+    except Exception:  # noqa: BLE001
+        failed = 1
+    finally:
+        asm.invalidate()  # the Terms now hold this evaluation, not the solver's last one
+    if mpi.allreduce(failed):
+        return []
+    parts = mpi.allreduce(parts)
     parts[:, asm.dirichlet.dofs] = 0.0
     node_of_dof = np.repeat(np.arange(layout.n_nodes), np.diff(layout.dof_offset))
     per_node = np.zeros((len(problem.terms) + 1, layout.n_nodes))

@@ -38,11 +38,48 @@ def compare(path):
         diff = mats[0].copy()
         diff.axpy(-1.0, mats[1], structure=PETSc.Mat.Structure.SAME_NONZERO_PATTERN)
         out[name] = diff.norm(PETSc.NormType.INFINITY) / mats[1].norm(PETSc.NormType.INFINITY)
+    mpi = PETSc.COMM_WORLD.tompi4py()
     asm.direct_insertion = True
     crossing = sum(int(c[2].sum()) for c in asm._positions.values())
-    out["crossing_blocks"] = PETSc.COMM_WORLD.tompi4py().allreduce(crossing)
+    out["crossing_blocks"] = mpi.allreduce(crossing)
     out["nnz"] = int(asm.J.getInfo(PETSc.Mat.InfoType.GLOBAL_SUM)["nz_used"])
     out["direct"] = asm._arrays is not None
+    # Dirichlet columns in the off-diagonal block B (a coupling or pair across ranks).
+    out["dirichlet_in_b"] = mpi.allreduce(int((asm._bc_zero >= asm._arrays.n_a).sum()))
+    # A factorization kept from the last Jacobian sees the new values of the next one, and
+    # a rebuilt (grown) pattern gets its slots anew.
+    ksp = PETSc.KSP().create(comm=asm.J.getComm())
+    ksp.setType("preonly")
+    ksp.getPC().setType("lu")
+    ksp.getPC().setFactorSolverType("mumps")
+    ksp.setOperators(asm.J)
+    b = asm.F.duplicate()
+    b.setArray(np.random.default_rng(3).standard_normal(b.getLocalSize()))
+    x = b.duplicate()
+    ksp.solve(b, x)
+    V = U.copy()
+    V.axpy(0.5, U)
+    asm.impose_dirichlet(V, 1.0)
+    problem.terms[1].pattern_reach = np.inf  # every candidate pair into the pattern
+    problem.begin_step(V, 1.0)
+    asm.invalidate()
+    asm.jacobian(V, asm.J, 1.0)
+    ksp.setOperators(asm.J)
+    ksp.solve(b, x)
+    fresh = PETSc.KSP().create(comm=asm.J.getComm())
+    fresh.setType("preonly")
+    fresh.getPC().setType("lu")
+    fresh.getPC().setFactorSolverType("mumps")
+    asm.direct_insertion = False
+    asm.invalidate()
+    asm.jacobian(V, asm.J, 1.0)
+    reference = asm.J.copy()
+    fresh.setOperators(reference)
+    y = b.duplicate()
+    fresh.solve(b, y)
+    y.axpy(-1.0, x)
+    out["kept_factorization"] = y.norm() / x.norm()
+    out["nnz_grown"] = int(asm.J.getInfo(PETSc.Mat.InfoType.GLOBAL_SUM)["nz_used"])
     return out
 
 
@@ -57,6 +94,7 @@ def test_direct_insertion_equals_matsetvalues_on_one_rank(scene_path):
     assert r["direct"]
     assert r["raw_jacobian"] < 1e-15 and r["jacobian"] < 1e-15, r
     assert r["crossing_blocks"] == 0
+    assert r["nnz_grown"] > r["nnz"] and r["kept_factorization"] < 1e-12, r
 
 
 def test_direct_insertion_equals_matsetvalues_on_two_ranks(scene_path):
@@ -69,8 +107,9 @@ def test_direct_insertion_equals_matsetvalues_on_two_ranks(scene_path):
                        env=fdpetsc._env.configure_environment(dict(__import__("os").environ)))
     assert p.returncode == 0, p.stderr
     r = json.loads(p.stdout.strip().splitlines()[-1])
-    assert r["direct"] and r["crossing_blocks"] > 0, r
+    assert r["direct"] and r["crossing_blocks"] > 0 and r["dirichlet_in_b"] > 0, r
     assert r["raw_jacobian"] < 1e-15 and r["jacobian"] < 1e-15, r
+    assert r["nnz_grown"] > r["nnz"] and r["kept_factorization"] < 1e-12, r
 
 
 def test_a_block_outside_the_pattern_is_an_error(scene_path):

@@ -57,22 +57,34 @@ def test_node_residuals_are_those_of_the_assembled_residual(tmp_path):
     U.setArray(1e-3 * np.random.default_rng(0).standard_normal(U.getLocalSize()))
     asm.impose_dirichlet(U, 1.0)
     problem.begin_step(U, 1.0)
+    asm.residual(U, asm.F, 1.0)  # the solver's last evaluation, which the report must drop
     report = largest_residuals(problem, U, 1.0, count=4)
-    asm.invalidate()
-    asm.raw_residual(U, asm.F, 1.0)
-    F = asm.F.getArray().copy()
-    F[asm.bc_dofs - asm.lo] = 0.0
+    assert asm._cache is None  # the Terms hold the report's evaluation now: nothing reused
     lay = model.layout
     node_of_dof = np.repeat(np.arange(lay.n_nodes), np.diff(lay.dof_offset))
-    norms = np.sqrt(np.bincount(node_of_dof, weights=F * F, minlength=lay.n_nodes))
+
+    def node_norms(terms):
+        """|R_node| of the residual the Assembler assembles from ``terms`` alone."""
+        every = asm.terms
+        asm.terms = terms
+        asm.invalidate()
+        asm.raw_residual(U, asm.F, 1.0)
+        asm.terms = every
+        F = asm.F.getArray().copy()
+        F[asm.bc_dofs - asm.lo] = 0.0
+        return np.sqrt(np.bincount(node_of_dof, weights=F * F, minlength=lay.n_nodes))
+
+    norms = node_norms(problem.terms)
     top = np.argsort(norms)[::-1][:4]
     s = node_arc_lengths(lay, model.kinematics.l_e)
     assert [r.norm for r in report] == pytest.approx(norms[top], rel=1e-12)
     assert [r.s for r in report] == pytest.approx(s[top], abs=1e-12)
     assert [r.wire for r in report] == [model.wire_names[lay.node_wire[i]] for i in top]
+    # Each Term's share is the node norm of its own residual, assembled alone.
+    for term in problem.terms:
+        alone = node_norms([term])
+        assert [r.terms[term.name] for r in report] == pytest.approx(alone[top], rel=1e-12, abs=1e-300)
     assert report[0].terms["beam-to-beam contact"] > 0.0
-    for r in report:
-        assert sum(r.terms.values()) >= r.norm * (1 - 1e-12)
 
 
 def test_a_failing_step_names_where_its_residual_sits_on_one_and_two_ranks(tmp_path):
