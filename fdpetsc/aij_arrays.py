@@ -123,6 +123,11 @@ class AIJArrays:
         """Slots of the CSR entries selected by the boolean mask ``where`` (CSR order)."""
         return self.slot[where]
 
+    def assign(self, slots, value):
+        """Set the entries at ``slots`` (in [A | B]) to ``value``."""
+        with self.values() as (a, b):
+            _assign(slots, value, a, b)
+
     @contextmanager
     def values(self):
         """(a, b): the value arrays of A and B (b empty on one rank), writable, as NumPy views."""
@@ -199,3 +204,13 @@ def add_blocks(K, pos, a, b):
                     a[p] += K[e, i, j]
                 else:
                     b[p - n_a] += K[e, i, j]
+
+
+@nb.njit(cache=True)
+def _assign(slots, value, a, b):
+    n_a = a.size
+    for p in slots:
+        if p < n_a:
+            a[p] = value
+        else:
+            b[p - n_a] = value

@@ -490,14 +490,15 @@ class Assembler:
             self.refresh_pattern()  # J is self.J: the blocks may reach beyond its pattern
             J.zeroEntries()
             arrays = self._direct_arrays(J)
-            blocks = [(i, b) for i, b in enumerate(blocks) if b.K is not None and b.dofs.size]
+            # (index in the Terms' block list, DOFs, K) of the blocks with a tangent
+            blocks = [(i, b.dofs, np.ascontiguousarray(b.K)) for i, b in enumerate(blocks)
+                      if b.K is not None and b.dofs.size]
             if arrays is not None:
-                slots = {i: self._block_slots(i, b.dofs) for i, b in blocks}
-                with arrays.values() as (a, b_vals):
-                    for i, b in blocks:
-                        add_blocks(np.ascontiguousarray(b.K), slots[i][0], a, b_vals)
-            for i, b in blocks:
-                d, K = b.dofs, np.ascontiguousarray(b.K)
+                slots = {i: self._block_slots(i, d) for i, d, _ in blocks}
+                with arrays.values() as (a, b):
+                    for i, _, K in blocks:
+                        add_blocks(K, slots[i][0], a, b)
+            for i, d, K in blocks:
                 if arrays is not None:
                     # Only the blocks reaching rows of other ranks, their owned rows zeroed
                     # (added above): those entries need the assembly's communication.
@@ -531,11 +532,8 @@ class Assembler:
         self.raw_jacobian(X, J, lam)
         with self.timers.section("assembly"):
             if self._direct_arrays(J) is not None:
-                with self._arrays.values() as (a, b):
-                    for slots, value in ((self._bc_zero, 0.0), (self._bc_diag, 1.0)):
-                        in_a = slots < a.size
-                        a[slots[in_a]] = value
-                        b[slots[~in_a] - a.size] = value
+                self._arrays.assign(self._bc_zero, 0.0)
+                self._arrays.assign(self._bc_diag, 1.0)
                 J.stateIncrease()  # new values for whatever factors J next
             else:
                 J.zeroRowsColumns(self.bc_dofs.astype(PETSc.IntType), diag=1.0)

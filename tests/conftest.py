@@ -29,12 +29,14 @@ def run_inprocess(command, scene_path, out_dir=None, petsc_args=()):
     return main(argv)
 
 
-def run_cli(args, ranks=1, timeout=900):
-    """Run ``fdpetsc ARGS`` in a subprocess (under mpirun for ranks > 1)."""
+def run_cli(args, ranks=1, timeout=900, module="fdpetsc"):
+    """Run ``fdpetsc ARGS`` (or ``python -m MODULE ARGS``) in a subprocess (under mpirun for
+    ranks > 1)."""
     from fdpetsc.cli import mpirun_command
 
     env = fdpetsc._env.configure_environment(dict(os.environ))
-    cmd = mpirun_command(ranks, list(args)) if ranks > 1 else [sys.executable, "-m", "fdpetsc"] + list(args)
+    cmd = (mpirun_command(ranks, list(args), module) if ranks > 1
+           else [sys.executable, "-m", module] + list(args))
     return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env, cwd=ROOT)
 
 

@@ -12,8 +12,17 @@ import pytest
 import fdpetsc  # noqa: F401
 from petsc4py import PETSc
 
-from tests.conftest import ROOT, write_scene
+from tests.conftest import run_cli, write_scene
 from tests.test_factorization import braid_in_tube
+
+
+def mumps_lu(J):
+    ksp = PETSc.KSP().create(comm=J.getComm())
+    ksp.setType("preonly")
+    ksp.getPC().setType("lu")
+    ksp.getPC().setFactorSolverType("mumps")
+    ksp.setOperators(J)
+    return ksp
 
 
 def compare(path):
@@ -48,11 +57,7 @@ def compare(path):
     out["dirichlet_in_b"] = mpi.allreduce(int((asm._bc_zero >= asm._arrays.n_a).sum()))
     # A factorization kept from the last Jacobian sees the new values of the next one, and
     # a rebuilt (grown) pattern gets its slots anew.
-    ksp = PETSc.KSP().create(comm=asm.J.getComm())
-    ksp.setType("preonly")
-    ksp.getPC().setType("lu")
-    ksp.getPC().setFactorSolverType("mumps")
-    ksp.setOperators(asm.J)
+    ksp = mumps_lu(asm.J)
     b = asm.F.duplicate()
     b.setArray(np.random.default_rng(3).standard_normal(b.getLocalSize()))
     x = b.duplicate()
@@ -66,15 +71,10 @@ def compare(path):
     asm.jacobian(V, asm.J, 1.0)
     ksp.setOperators(asm.J)
     ksp.solve(b, x)
-    fresh = PETSc.KSP().create(comm=asm.J.getComm())
-    fresh.setType("preonly")
-    fresh.getPC().setType("lu")
-    fresh.getPC().setFactorSolverType("mumps")
     asm.direct_insertion = False
     asm.invalidate()
     asm.jacobian(V, asm.J, 1.0)
-    reference = asm.J.copy()
-    fresh.setOperators(reference)
+    fresh = mumps_lu(asm.J.copy())
     y = b.duplicate()
     fresh.solve(b, y)
     y.axpy(-1.0, x)
@@ -98,13 +98,7 @@ def test_direct_insertion_equals_matsetvalues_on_one_rank(scene_path):
 
 
 def test_direct_insertion_equals_matsetvalues_on_two_ranks(scene_path):
-    import subprocess
-
-    from fdpetsc.cli import mpirun_command
-
-    p = subprocess.run(mpirun_command(2, [scene_path], module="tests.test_aij_arrays"),
-                       capture_output=True, text=True, timeout=300, cwd=ROOT,
-                       env=fdpetsc._env.configure_environment(dict(__import__("os").environ)))
+    p = run_cli([scene_path], ranks=2, timeout=300, module="tests.test_aij_arrays")
     assert p.returncode == 0, p.stderr
     r = json.loads(p.stdout.strip().splitlines()[-1])
     assert r["direct"] and r["crossing_blocks"] > 0 and r["dirichlet_in_b"] > 0, r
