@@ -55,3 +55,22 @@ def largest_gap_change(gap, dgap, g_act, limit):
     gap, dgap = np.asarray(gap), np.asarray(dgap)
     near = np.minimum(gap, gap + dgap) <= g_act + limit  # NaN gaps (no surface) are never near
     return float(np.abs(dgap[near]).max()) if near.any() else 0.0
+
+
+def entry_scale(gap, dgap, g_act, fraction):
+    """The largest s ∈ (0, 1] for which no contact point outside the force range (g > g_act)
+    enters it deeper than ``fraction`` of the range in the (linearized) change s Δg:
+
+        g + s Δg ≥ (1 − fraction) g_act    for every point with g > g_act.
+
+    Outside the range a point has neither force nor stiffness, so the Newton step, solved
+    without it, carries the soft structure through the whole range in one go (a full PED
+    crossing from 3.04 to 1.02 µm with g_act = 3 µm: 0.7 N where equilibrium needs a few mN),
+    the next step pushes it back out, and Newton cycles. 1.0 for laws without a range
+    (g_act = 0) and when no point enters that deep."""
+    gap, dgap = np.asarray(gap), np.asarray(dgap)
+    floor = (1.0 - fraction) * g_act
+    deep = (gap > g_act) & (gap + dgap < floor)  # NaN gaps (no surface) never are
+    if g_act <= 0.0 or not deep.any():
+        return 1.0
+    return float(np.min((gap[deep] - floor) / -dgap[deep]))

@@ -15,7 +15,8 @@ from fdpetsc import rotations
 from fdpetsc.assembly import Assembler, Dirichlet, NodalFrames
 from fdpetsc.beam.term import BeamElasticity
 from fdpetsc.loads import NodalLoads
-from fdpetsc.reductions import global_max, global_min
+from fdpetsc.penalty_laws import entry_scale, largest_gap_change
+from fdpetsc.reductions import global_min
 from fdpetsc.timers import Timers
 
 DOF_NAMES = {"x": ("pos", 0), "y": ("pos", 1), "z": ("pos", 2),
@@ -179,13 +180,29 @@ class Problem:
         other where contact has no force."""
         return "; ".join(r for r in self._each("inadmissible") if r)
 
-    def largest_gap_change(self, X, dX, lam, limit):
-        """Largest change of a contact gap that the increment dX at X brings into or moves
-        within the force range, linearized, over every contact Term (collective)."""
+    def gap_increments(self, X, dX, lam, reach):
+        """[(g, Δg, g_act)] of every contact Term on this rank: the gaps of its contact points
+        at X and their linearized changes by the increment dX (``reach``: how far outside
+        the force range a point counts, see the Terms' ``gap_increments``)."""
         self.assembler.evaluate(X, lam)
-        changes = self._each("largest_gap_change", self.assembler.view(X),
-                             self.assembler.view(dX), limit)
-        return global_max(self.comm.tompi4py(), max(changes, default=0.0))
+        view, dview = self.assembler.view(X), self.assembler.view(dX)
+        return [(*t.gap_increments(view, dview, reach), t.g_act)
+                for t in self.terms if hasattr(t, "gap_increments")]
+
+    def gap_step_scale(self, X, dX, lam, max_change=None, max_entry=None):
+        """The largest s ∈ (0, 1] for which the increment s dX at X changes no contact gap
+        within reach of the force range by more than ``max_change`` and takes no point
+        outside the range deeper into it than ``max_entry`` × the range (``penalty_laws``;
+        None: that limit is off). Collective."""
+        s = 1.0
+        for gap, dgap, g_act in self.gap_increments(X, dX, lam, max_change or 0.0):
+            if max_change is not None:
+                m = largest_gap_change(gap, dgap, g_act, max_change)
+                if m > max_change:
+                    s = min(s, max_change / m)
+            if max_entry is not None:
+                s = min(s, entry_scale(gap, dgap, g_act, max_entry))
+        return global_min(self.comm.tompi4py(), s)
 
     def step_warnings(self):
         return [w for ws in self._each("step_warnings") for w in ws]

@@ -201,7 +201,9 @@ class LoadStepper:
         snes.setTolerances(rtol=settings.rtol, atol=settings.atol, stol=settings.stol,
                            max_it=settings.max_iterations)
         snes.setConvergenceTest(self._converged)
-        self._limited = settings.max_increment is not None or settings.max_gap_change is not None
+        self._limited = any(v is not None for v in (settings.max_increment,
+                                                    settings.max_gap_change,
+                                                    settings.max_range_entry))
         if self._limited:
             kin = problem.model.kinematics
             lo, hi = self.assembler.lo, self.assembler.hi
@@ -275,8 +277,9 @@ class LoadStepper:
 
     def _scale_to_limits(self, X, Y, move_floor=0.0):
         """Scale the increment Y at X so that no centerline point moves more than
-        max(``max_increment``, ``move_floor``) and no contact gap within reach of the force
-        range changes by more than ``max_gap_change`` (linearized); counts a limited
+        max(``max_increment``, ``move_floor``), no contact gap within reach of the force
+        range changes by more than ``max_gap_change`` and no contact point outside the range
+        enters it deeper than ``max_range_entry`` × the range (linearized); counts a limited
         iteration."""
         scale = 1.0
         if self.s.max_increment is not None:
@@ -284,11 +287,9 @@ class LoadStepper:
             limit = max(self.s.max_increment, move_floor)
             if m > limit:
                 scale = limit / m
-        if self.s.max_gap_change is not None:
-            m = scale * self.problem.largest_gap_change(X, Y, self._lam_target,
-                                                        self.s.max_gap_change)
-            if m > self.s.max_gap_change:
-                scale *= self.s.max_gap_change / m
+        if self.s.max_gap_change is not None or self.s.max_range_entry is not None:
+            scale = min(scale, self.problem.gap_step_scale(
+                X, Y, self._lam_target, self.s.max_gap_change, self.s.max_range_entry))
         if scale < 1.0:
             Y.scale(scale)
             self.limited_iterations += 1

@@ -1,8 +1,11 @@
-"""solver.max_gap_change: the linearized change of the contact gaps an increment brings into
-or moves within the force range, against finite differences of the gaps, and the limit in a
-run (same solution, scaled iterations)."""
+"""solver.max_gap_change and solver.max_range_entry: the linearized change of the contact gaps
+an increment brings into or moves within the force range, against finite differences of the
+gaps; the entry depth's scale against the closed form; both limits in a run (same solution,
+scaled iterations)."""
 import numpy as np
 import pytest
+
+from fdpetsc.penalty_laws import entry_scale, largest_gap_change
 
 from tests.conftest import end_treatment_scene, read_monitors, read_run, run_inprocess, write_scene
 
@@ -32,6 +35,12 @@ def gaps(problem):
     return b2b._last.gap[ok], tube._info["gap"].ravel()
 
 
+def largest_change(problem, X, dX, lam, limit):
+    """max over the contact Terms of the largest linearized gap change (one rank)."""
+    return max(largest_gap_change(g, dg, g_act, limit)
+               for g, dg, g_act in problem.gap_increments(X, dX, lam, limit))
+
+
 def test_linearized_gap_change_matches_finite_differences(tmp_path):
     from fdpetsc.driver import prepare
 
@@ -58,17 +67,68 @@ def test_linearized_gap_change_matches_finite_differences(tmp_path):
         g0 = np.concatenate([g0_pairs, g0_tube])
         near = np.minimum(g0, g0 + fd) <= 0.01 + limit
         expected = np.nanmax(np.abs(fd[near]))
-        assert problem.largest_gap_change(U, dX, lam, limit) == pytest.approx(expected, rel=1e-5)
+        assert largest_change(problem, U, dX, lam, limit) == pytest.approx(expected, rel=1e-5)
         counted.append(near.sum())
     assert counted[1] < counted[0]  # the tube's Gauss points far from it are left out
 
 
-def test_gap_limit_scales_iterations_without_changing_the_solution(tmp_path):
+def test_entry_scale_closed_form():
+    """g_act = 3, fraction 0.1: floor 2.7. Outside points at 5 and 3.5 µm would reach 1 and 2.5
+    (scales (5 − 2.7)/4 and (3.5 − 2.7)/1); one inside the range, one stopping above the
+    floor and a NaN gap (no surface) do not count."""
+    g = np.array([5.0, 3.5, 2.0, 4.0, np.nan])
+    dg = np.array([-4.0, -1.0, -2.0, -1.2, -5.0])
+    assert entry_scale(g, dg, 3.0, 0.1) == pytest.approx(2.3 / 4.0, rel=1e-15)
+    assert entry_scale(g[1:], dg[1:], 3.0, 0.1) == pytest.approx(0.8, rel=1e-15)
+    assert entry_scale(g[2:], dg[2:], 3.0, 0.1) == 1.0
+    assert entry_scale(g, dg, 3.0, 1.0) == 1.0  # the whole range: none would reach g = 0
+    assert entry_scale(g, dg, 0.0, 0.1) == 1.0  # the linear law has no range
+
+
+def test_step_scale_stops_entering_points_at_the_floor(tmp_path):
+    """The problem's scale for the entry limit alone: after scaling, the deepest of the points
+    that start outside the force range sits exactly at (1 − fraction) g_act (linearized),
+    over both contact Terms."""
+    from fdpetsc.driver import prepare
+
+    _, _, problem, _, _ = prepare(write_scene(tmp_path, scene(tmp_path / "out")))
+    asm = problem.assembler
+    U = asm.U.duplicate()
+    problem.begin_step(U, 1.0)
+    dX = U.duplicate()
+    arr = np.zeros(dX.getLocalSize())
+    pos = problem.model.kinematics.pos_dofs
+    arr[pos.ravel()] = 0.02 * np.random.default_rng(5).standard_normal(pos.size)
+    dX.setArray(arr)
+    s = problem.gap_step_scale(U, dX, 1.0, max_entry=0.1)
+    assert 0.0 < s < 1.0
+    lows = []
+    for g, dg, g_act in problem.gap_increments(U, dX, 1.0, 0.0):
+        out = g > g_act
+        if out.any():
+            lows.append(np.nanmin((g + s * dg)[out] - 0.9 * g_act))
+    assert lows and min(lows) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_entry_limit_needs_a_law_with_a_force_range(tmp_path):
+    from fdpetsc.scene import SceneError, load_scene
+
+    s = scene(tmp_path / "out", max_range_entry=0.1)
+    for c in ("beam_to_beam", "beam_to_surface"):
+        s["contact"][c]["law"] = "linear"
+        del s["contact"][c]["regularization"]
+    with pytest.raises(SceneError, match=r"solver\.max_range_entry.*linear_quadratic"):
+        load_scene(write_scene(tmp_path, s))
+
+
+@pytest.mark.parametrize("limits", [{"max_gap_change": 0.002}, {"max_range_entry": 0.1}],
+                         ids=["max_gap_change", "max_range_entry"])
+def test_limits_scale_iterations_without_changing_the_solution(tmp_path, limits):
     free = tmp_path / "free"
     limited = tmp_path / "limited"
     assert run_inprocess("run", write_scene(tmp_path, scene(free), "free.yaml")) == 0
-    assert run_inprocess("run", write_scene(tmp_path, scene(limited, max_gap_change=0.002,
-                                                           max_iterations=60),
+    assert run_inprocess("run", write_scene(tmp_path, scene(limited, max_iterations=60,
+                                                           **limits),
                                             "limited.yaml")) == 0
     a, b = read_run(free), read_run(limited)
     assert a["limited_iterations"] == 0 < b["limited_iterations"]
@@ -99,5 +159,5 @@ def test_limit_counts_the_candidates_an_iterate_skipped(tmp_path):
     b_ends = model.kinematics.end_nodes[lay.node_wire[model.kinematics.end_nodes] == 1]
     arr[lay.position_dofs(b_ends)[:, 2]] = -0.3
     dX.setArray(arr)
-    change = problem.largest_gap_change(asm.U, dX, 1.0, 0.01)
+    change = largest_change(problem, asm.U, dX, 1.0, 0.01)
     assert change == pytest.approx(0.3 / np.sqrt(2.0), rel=1e-12)

@@ -34,6 +34,9 @@
 #   `basic`: `l2`, capped at λ = 1, needed the same steps and iterations on the coarse variant
 #   (190 steps, 1522 against 1534 iterations) at two residual evaluations per iteration
 #   (233 s against 145 s on 2 ranks).
+# - max_range_entry 0.1: a crossing outside the force range (ḡ > g0) may enter it by at most
+#   0.3 µm per Newton iteration. Without it a crossing went from 3.04 to 1.02 µm in one
+#   iteration (0.7 N where equilibrium needs mN) and Newton cycled (docs/solver.md).
 # - Stabilization (docs/solver.md): the increment in which the tube first touches the braid
 #   (λ ≈ 0.035) does not converge without it in 30 iterations (the residual fell by a few per
 #   cent per iteration). With the viscous stabilization it does (c = 0.01 N/mm²: Δλ = 1e-2 in
@@ -98,6 +101,7 @@ solver:
   easy_iterations: 10
   max_increment: 0.05
   max_gap_change: 0.003
+  max_range_entry: 0.1
   line_search: basic
   stabilization: {damping: 0.1, relaxation_tolerance: 0.05}
 output:

@@ -48,6 +48,7 @@ solver:
   easy_iterations: 10
   max_increment: 0.05
   max_gap_change: 0.003
+  max_range_entry: 0.1
   line_search: basic
   stabilization: {damping: 0.1, relaxation_tolerance: 0.05}
 output:

@@ -41,7 +41,7 @@ from fdpetsc.beam import _hermite
 from fdpetsc.beam._hermite import CENTERLINE_DOFS
 from fdpetsc.contact import pairs as contact_pairs
 from fdpetsc.contact import search
-from fdpetsc.penalty_laws import activation_gap, largest_gap_change
+from fdpetsc.penalty_laws import activation_gap
 from fdpetsc.reductions import global_min
 
 _CONVERGED = (contact_pairs.STATUS_ACTIVE, contact_pairs.STATUS_INACTIVE)
@@ -247,14 +247,13 @@ class BeamToBeamContact:
         dofs = np.concatenate([self.cl_dofs[act[:, 0]], self.cl_dofs[act[:, 1]]], axis=1)
         return [Blocks(dofs, res.residual, res.tangent if want_K else None)]
 
-    def largest_gap_change(self, view, dview, limit):
-        """max |Δḡ| = |n · (Δr1(ξ) − Δr2(η))| of the increment ``dview`` at the state ``view``
-        (the last one evaluated) over the pairs it brings within force range, at their
-        closest points; pairs without a converged projection are left out (``penalty_laws``).
-        The candidates the iterate skipped that the increment may bring within ``limit`` of
-        the force range are evaluated here."""
+    def gap_increments(self, view, dview, limit):
+        """(ḡ, Δḡ) of the pairs with a converged projection at the state ``view`` (the last
+        one evaluated), Δḡ = n · (Δr1(ξ) − Δr2(η)) the linearized change by the increment
+        ``dview`` at their closest points. The candidates the iterate skipped that the
+        increment may bring within ``limit`` of the force range are evaluated here."""
         if self._last is None:
-            return 0.0
+            return np.zeros(0), np.zeros(0)
         pairs = self._within_reach(view, dview, limit)
         if pairs.shape[0] == self._evaluated.shape[0]:
             res = self._last
@@ -265,8 +264,7 @@ class BeamToBeamContact:
         e1, e2 = p[:, 0], p[:, 1]
         d1 = _hermite.points(dview.values(self.cl_dofs[e1]), self.l_e[e1], res.xi[ok])
         d2 = _hermite.points(dview.values(self.cl_dofs[e2]), self.l_e[e2], res.eta[ok])
-        dgap = np.einsum("ij,ij->i", res.normal_next[ok], d1 - d2)
-        return largest_gap_change(res.gap[ok], dgap, self.g_act, limit)
+        return res.gap[ok], np.einsum("ij,ij->i", res.normal_next[ok], d1 - d2)
 
     def accept_step(self, view):
         """Histories and figures of the converged state, from every candidate."""

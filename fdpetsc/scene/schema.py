@@ -66,6 +66,7 @@ DEFAULTS = {
     "solver.max_step": "= min(1, 4 / solver.steps)",
     "solver.max_increment": None,
     "solver.max_gap_change": None,
+    "solver.max_range_entry": None,
     "solver.cut_factor": 0.5,
     "solver.max_cuts": 10,
     "solver.grow_factor": 1.5,
@@ -463,6 +464,8 @@ class Solver:
     petsc_options: FrozenMap      # option name without '-' → string value or None (flag)
     max_increment: Optional[float] = None  # mm per Newton iteration (None: unlimited)
     max_gap_change: Optional[float] = None  # mm of contact gap per Newton iteration (None: unlimited)
+    # Depth into the force range a point outside it may enter per iteration, fraction of it
+    max_range_entry: Optional[float] = None
     stabilization: Optional[Stabilization] = None  # None: no viscous stabilization
 
 
@@ -1027,7 +1030,8 @@ def _parse_solver(v, p):
     D = "solver."
     keys(v, p, ("steps", "min_step", "max_step", "cut_factor", "max_cuts", "grow_factor",
                 "easy_iterations", "max_iterations", "rtol", "atol", "stol", "line_search",
-                "max_increment", "max_gap_change", "stabilization", "petsc_options"))
+                "max_increment", "max_gap_change", "max_range_entry", "stabilization",
+                "petsc_options"))
 
     def g(k):
         return _opt(v, k, D + k)
@@ -1073,6 +1077,8 @@ def _parse_solver(v, p):
                        if "max_increment" in v else None),
         max_gap_change=(number(v["max_gap_change"], join(p, "max_gap_change"), gt=0)
                         if "max_gap_change" in v else None),
+        max_range_entry=(number(v["max_range_entry"], join(p, "max_range_entry"), gt=0, le=1)
+                         if "max_range_entry" in v else None),
         stabilization=(_parse_stabilization(v["stabilization"], join(p, "stabilization"))
                        if "stabilization" in v else None),
         petsc_options=FrozenMap(opts))
@@ -1148,6 +1154,11 @@ def parse_scene(data, base_dir=None, stem="scene", source=None):
     contact = _parse_contact(sec("contact", {}), "contact", beams, braid, surfaces)
     couplings = _parse_couplings(sec("couplings", []), "couplings", sets, beams, braid)
     solver = _parse_solver(sec("solver", {}), "solver")
+    if solver.max_range_entry is not None and not any(
+            c is not None and c.law == "linear_quadratic"
+            for c in (contact.beam_to_beam, contact.beam_to_surface)):
+        raise SceneError("solver.max_range_entry", "needs a contact law with a force range "
+                         "before contact (contact.*.law: linear_quadratic); the scene has none")
     has_contact = contact.beam_to_beam is not None or contact.beam_to_surface is not None
     output = _parse_output(sec("output", {}), "output", sets, base_dir, stem, has_contact)
     return Scene(beams=beams, braid=braid, node_sets=sets, boundary=boundary, loads=loads,

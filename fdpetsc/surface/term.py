@@ -12,7 +12,7 @@ import numpy as np
 from fdpetsc.assembly import Blocks
 from fdpetsc.beam import _hermite
 from fdpetsc.beam._hermite import CENTERLINE_DOFS
-from fdpetsc.penalty_laws import activation_gap, largest_gap_change
+from fdpetsc.penalty_laws import activation_gap
 from fdpetsc.reductions import global_min
 from fdpetsc.surface.tube import TubeContact, nodal_forces
 
@@ -70,18 +70,19 @@ class BeamToSurfaceContact:
         self._evaluated = (xt, lam)
         return [Blocks(self.dofs, res, K if want_K else None)]
 
-    def largest_gap_change(self, view, dview, limit):
-        """max |Δg| = |∇g · Δr(ξ_q)| of the increment ``dview`` over the Gauss points it brings
-        within force range, at the last evaluation (the current iterate; ``penalty_laws``)."""
+    def gap_increments(self, view, dview, limit):
+        """(g, Δg) of the Gauss points at the last evaluation (the current iterate), Δg =
+        ∇g · Δr(ξ_q) the linearized change by the increment ``dview``; NaN gaps (no surface
+        there) stay NaN. Every point is evaluated, so ``limit`` adds none."""
         info = self._info
         if info is None:
-            return 0.0
+            return np.zeros(0), np.zeros(0)
         dq = dview.values(self.dofs)
         dgap = np.empty(info["gap"].shape)
         for q, xi in enumerate(self.tube.xi):
             dr = _hermite.points(dq, self.l_e, np.full(self.l_e.size, xi))
             dgap[:, q] = np.einsum("ij,ij->i", info["gradient"][:, q], dr)
-        return largest_gap_change(info["gap"], dgap, self.g_act, limit)
+        return info["gap"].ravel(), dgap.ravel()
 
     def applied_force_norm2(self, lam):
         return float(np.sum(self._res[:, [0, 1, 2, 6, 7, 8]] ** 2))

@@ -223,6 +223,8 @@ CASES = [
     (("solver", "stepz"), 1, "solver.stepz", "did you mean 'steps'"),
     (("solver", "stabilization"), {"relax": "final"}, "solver.stabilization.damping",
      "required key is missing"),
+    (("solver", "max_range_entry"), 1.5, "solver.max_range_entry", "must be <= 1"),
+    (("solver", "max_range_entry"), 0, "solver.max_range_entry", "must be > 0"),
     (("solver", "stabilization"), {"damping": 0.1, "relaxation_tolerance": 1.5},
      "solver.stabilization.relaxation_tolerance", "must be < 1"),
     (("solver", "stabilization"), {"damping": 0.1, "relaxation_tolerance": 0},
