@@ -218,6 +218,8 @@ class LoadStepper:
         self.snes = snes
         self.total_iterations = 0
         self.total_cuts = 0
+        # The damping factor of the next step's first relaxation repeat (``_relax``).
+        self.relaxation_factor = None
         self.steps_done = 0
         self.dlam = 1.0 / settings.steps  # the next increment Δλ
 
@@ -424,14 +426,19 @@ class LoadStepper:
         factor (a gentler reduction), a converged one squares it again (down to
         ``RELAXATION_FACTOR``); before λ = 1, ``MAX_FAILED_REPEATS`` repeats in a row that do
         not converge end the relaxation of the step (even a gentler one then seldom does: the
-        repeat must move the braid as far as the drag held it back). The state kept is the
-        last converged one, whose stabilization force is logged. Returns (iterations, |R|
-        history) of the repeats."""
+        repeat must move the braid as far as the drag held it back). The factor carries over
+        to the next step's relaxation: it starts with the factor with which this one first
+        converged, or with its square if that was the first repeat. The braid's soft modes
+        change slowly from step to step, and a factor that failed in one step mostly fails in
+        the next at the cost of ``max_iterations`` (failed first repeats came in runs of two or
+        three steps on the PED slice of docs/solver.md). The state kept is the last converged one, whose stabilization force is logged. Returns
+        (iterations, |R| history) of the repeats."""
         from fdpetsc.stabilization import RELAXATION_FACTOR
 
         stab = self.problem.stabilization
         its_all, history_all = 0, []
-        factor = RELAXATION_FACTOR
+        factor = self.relaxation_factor or RELAXATION_FACTOR
+        carried = False  # whether this relaxation set the next one's first factor
         force = stab.force()
         tol = self._drag_tolerance(target)
         failed = 0  # consecutive repeats that did not converge
@@ -455,6 +462,10 @@ class LoadStepper:
                 failed += 1
                 continue
             failed = 0
+            if not carried:  # where this one first converged, stronger if at once (k = 0)
+                self.relaxation_factor = (factor if k > 0
+                                          else max(factor * factor, RELAXATION_FACTOR))
+                carried = True
             history_all += attempt.history
             new = stab.force()
             tol = self._drag_tolerance(target)
@@ -576,7 +587,8 @@ class LoadStepper:
                "total_cuts": self.total_cuts, "total_iterations": self.total_iterations,
                "limited_iterations": self.limited_iterations}
         if self.problem.stabilization is not None:
-            out["stabilization"] = self.problem.stabilization.checkpoint()
+            out["stabilization"] = {**self.problem.stabilization.checkpoint(),
+                                    "relaxation_factor": self.relaxation_factor}
         return out
 
     def restore(self, state):
@@ -586,3 +598,4 @@ class LoadStepper:
         # A run restarted with stabilization switched on starts its figures afresh.
         if self.problem.stabilization is not None and "stabilization" in state:
             self.problem.stabilization.restore(state["stabilization"])
+            self.relaxation_factor = state["stabilization"].get("relaxation_factor")

@@ -248,3 +248,30 @@ def test_a_relaxation_repeat_that_fails_is_undone_and_retried_gentler(tmp_path, 
     assert scales[2] == pytest.approx(math.sqrt(0.1) * 0.1)
     assert run["stabilization"]["relaxation_steps"] == len(scales) - 1  # the failed one undone
     assert rows[-1]["tip.y"] == pytest.approx(plain[-1]["tip.y"], rel=1e-6)
+
+
+def test_the_relaxation_factor_carries_over_to_the_next_step(tmp_path, monkeypatch):
+    """Repeats with the full reduction (c × 0.1 from the step's c) are made to fail. A step
+    whose first repeat failed and √0.1 converged starts the next step's relaxation with √0.1;
+    one that converged at its first repeat starts the next with the square (0.1)."""
+    from petsc4py import PETSc
+
+    from fdpetsc import solver
+
+    (tmp_path / "failing").mkdir()
+    first = []  # damping scales of the repeats that start a step's relaxation
+    original = solver.LoadStepper._solve_step
+
+    def solve_step(self, U, U_n, target, step):
+        scale = self.problem.stabilization.scale
+        if 0.09 < scale < 1.0:  # later repeats of a step are at ≤ √0.1 × 0.1
+            first.append(scale)
+            if scale == pytest.approx(0.1):
+                return solver.Attempt(PETSc.SNES.ConvergedReason.DIVERGED_MAX_IT, 0, [1.0])
+        return original(self, U, U_n, target, step)
+
+    monkeypatch.setattr(solver.LoadStepper, "_solve_step", solve_step)
+    rows, run = tip_after_run(tmp_path / "failing", stabilized_cantilever("out", 1.0))
+    assert [r["load_factor"] for r in rows[1:]] == [0.25, 0.5, 0.75, 1.0]
+    g = math.sqrt(0.1)
+    assert first == pytest.approx([0.1, g, g, 0.1, g, g])
