@@ -28,6 +28,7 @@ from petsc4py import PETSc
 
 from fdpetsc import residual_report
 from fdpetsc.reductions import global_max, global_min
+from fdpetsc.stabilization import RELAXATION_FACTOR
 
 DEFAULT_PETSC_OPTIONS = {
     "snes_type": "newtonls",
@@ -79,6 +80,7 @@ MUMPS_WORKSPACE_ERRORS = (-8, -9, -17, -20)
 MAX_WORKSPACE_PERCENT = 1000  # ICNTL(14) is raised by doubling up to this
 DIVERGENCE_FACTOR = 1.0e8  # |R| above this multiple of the increment's first residual: diverged
 MAX_FAILED_REPEATS = 2  # relaxation repeats in a row that fail end a step's relaxation (λ < 1)
+RELAXATION_RECOVERY = 4  # relaxations without a failed repeat before the factor is squared
 MAX_RESOLVES = 5  # re-solves of one step for contact pairs found only at its converged state
 
 
@@ -218,8 +220,10 @@ class LoadStepper:
         self.snes = snes
         self.total_iterations = 0
         self.total_cuts = 0
-        # The damping factor of the next step's first relaxation repeat (``_relax``).
-        self.relaxation_factor = None
+        # The damping factor of the next relaxation repeat and the relaxations in a row
+        # without a failed repeat (``_relax``).
+        self.relaxation_factor = RELAXATION_FACTOR
+        self.clean_relaxations = 0
         self.steps_done = 0
         self.dlam = 1.0 / settings.steps  # the next increment Δλ
 
@@ -419,26 +423,24 @@ class LoadStepper:
     def _relax(self, U, U_n, target, step):
         """Remove the viscous stabilization from a converged state (every step's, or only the
         one at λ = 1 with ``relax: final``): repeat the step from it with the damping scaled
-        by ``RELAXATION_FACTOR`` until the stabilization force c M ΔU of the last repeat
-        passes the convergence test (before λ = 1 optionally a looser bound,
-        ``_drag_tolerance``), at most ``relaxation_steps`` repeats. A
-        repeat that does not converge is undone and tried again with the square root of its
-        factor (a gentler reduction), a converged one squares it again (down to
-        ``RELAXATION_FACTOR``); before λ = 1, ``MAX_FAILED_REPEATS`` repeats in a row that do
-        not converge end the relaxation of the step (even a gentler one then seldom does: the
-        repeat must move the braid as far as the drag held it back). The factor carries over
-        to the next step's relaxation: it starts with the factor with which this one first
-        converged, or with its square if that was the first repeat. The braid's soft modes
-        change slowly from step to step, and a factor that failed in one step mostly fails in
-        the next at the cost of ``max_iterations`` (failed first repeats came in runs of two or
-        three steps on the PED slice of docs/solver.md). The state kept is the last converged one, whose stabilization force is logged. Returns
-        (iterations, |R| history) of the repeats."""
-        from fdpetsc.stabilization import RELAXATION_FACTOR
-
+        by a factor until the stabilization force c M ΔU of the last repeat passes the
+        convergence test (before λ = 1 optionally a looser bound, ``_drag_tolerance``), at
+        most ``relaxation_steps`` repeats. The factor starts at ``RELAXATION_FACTOR``. A
+        repeat that does not converge is undone and tried again with the square root of the
+        factor (a gentler reduction), which then stays, also for the next steps: the braid's
+        soft modes change slowly, and a factor that failed once mostly fails again, each time
+        at the cost of ``max_iterations`` (the PED: the first repeat of most steps at × 0.1).
+        After ``RELAXATION_RECOVERY`` relaxations in a row without a failed repeat the factor
+        is squared (down to ``RELAXATION_FACTOR``), as a cut increment grows again after easy
+        steps. Before λ = 1, ``MAX_FAILED_REPEATS`` repeats in a row that do not converge end
+        the relaxation of the step (even a gentler one then seldom does: the repeat must move
+        the braid as far as the drag held it back). The state kept is the last converged one,
+        whose stabilization force is logged. Returns (iterations, |R| history) of the
+        repeats."""
         stab = self.problem.stabilization
         its_all, history_all = 0, []
-        factor = self.relaxation_factor or RELAXATION_FACTOR
-        carried = False  # whether this relaxation set the next one's first factor
+        factor = self.relaxation_factor
+        any_failed = False
         force = stab.force()
         tol = self._drag_tolerance(target)
         failed = 0  # consecutive repeats that did not converge
@@ -460,12 +462,9 @@ class LoadStepper:
                          f"with stabilization force {force:.3e}")
                 factor = math.sqrt(factor)
                 failed += 1
+                any_failed = True
                 continue
             failed = 0
-            if not carried:  # where this one first converged, stronger if at once (k = 0)
-                self.relaxation_factor = (factor if k > 0
-                                          else max(factor * factor, RELAXATION_FACTOR))
-                carried = True
             history_all += attempt.history
             new = stab.force()
             tol = self._drag_tolerance(target)
@@ -473,7 +472,6 @@ class LoadStepper:
                      f"{stab.damping * stab.scale:.3e}, {attempt.iterations} iterations, "
                      f"stabilization force {force:.3e} → {new:.3e}")
             force = new
-            factor = max(factor * factor, RELAXATION_FACTOR)  # back towards the full reduction
         if force > tol:
             bound = ("the convergence test's" if tol == self._tolerance()
                      else "relaxation_tolerance × the force scale,")
@@ -483,6 +481,11 @@ class LoadStepper:
                      f"{force:.3e} is above {bound} {tol:.3e} after {after}: this state is not "
                      "a static equilibrium to that tolerance "
                      "(solver.stabilization.relaxation_steps, docs/solver.md)")
+        self.clean_relaxations = 0 if any_failed else self.clean_relaxations + 1
+        if self.clean_relaxations >= RELAXATION_RECOVERY:
+            factor = max(factor * factor, RELAXATION_FACTOR)
+            self.clean_relaxations = 0
+        self.relaxation_factor = factor
         stab.end_relaxation()
         return its_all, history_all
 
@@ -588,7 +591,8 @@ class LoadStepper:
                "limited_iterations": self.limited_iterations}
         if self.problem.stabilization is not None:
             out["stabilization"] = {**self.problem.stabilization.checkpoint(),
-                                    "relaxation_factor": self.relaxation_factor}
+                                    "relaxation_factor": self.relaxation_factor,
+                                    "clean_relaxations": self.clean_relaxations}
         return out
 
     def restore(self, state):
@@ -598,4 +602,6 @@ class LoadStepper:
         # A run restarted with stabilization switched on starts its figures afresh.
         if self.problem.stabilization is not None and "stabilization" in state:
             self.problem.stabilization.restore(state["stabilization"])
-            self.relaxation_factor = state["stabilization"].get("relaxation_factor")
+            saved = state["stabilization"]
+            self.relaxation_factor = saved.get("relaxation_factor", self.relaxation_factor)
+            self.clean_relaxations = saved.get("clean_relaxations", 0)

@@ -17,7 +17,8 @@ gain a stiffness c M for the duration of one step, so Newton solves a well-condi
 problem instead of creeping along them between contact states. The price is
 the stabilization force c M ΔU, which is not a physical force. Relaxation steps remove it:
 they repeat the step from its own result with c divided by ten each time (by less after a
-repeat that did not converge) until the stabilization force of the last one passes the
+repeat that did not converge, for the rest of the run until four relaxations pass without
+one, ``LoadStepper._relax``) until the stabilization force of the last one passes the
 convergence test (``LoadStepper``), after every step (``relax: every_step``, each accepted
 state an equilibrium) or only at λ = 1 (``relax: final``, the intermediate states dragged).
 What remains is reported per step (``stabilization_force``). Nodes with a Dirichlet

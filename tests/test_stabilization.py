@@ -220,9 +220,9 @@ def test_a_restart_may_switch_the_stabilization_on(tmp_path):
 
 
 def test_a_relaxation_repeat_that_fails_is_undone_and_retried_gentler(tmp_path, monkeypatch):
-    """The first relaxation repeat of every step is made to fail (as the PED's did): the
-    state goes back to the last converged one, the next repeat uses √0.1 of the damping, a
-    converged repeat returns to 0.1, and the run still ends at the plain run's tip."""
+    """The first relaxation repeat of the run is made to fail (as the PED's did): the state
+    goes back to the last converged one, the next repeat uses √0.1 of the damping, the
+    repeats after it keep √0.1, and the run still ends at the plain run's tip."""
     from petsc4py import PETSc
 
     from fdpetsc import solver
@@ -243,35 +243,52 @@ def test_a_relaxation_repeat_that_fails_is_undone_and_retried_gentler(tmp_path, 
 
     monkeypatch.setattr(solver.LoadStepper, "_solve_step", solve_step)
     rows, run = tip_after_run(tmp_path / "failing", stabilized_cantilever("out", 1.0))
-    # scales: 0.1 (failed), then √0.1, then √0.1 × 0.1 (the factor squared back to 0.1), …
+    # scales: 0.1 (failed), then √0.1, then √0.1 × √0.1 (the gentler factor kept), …
     assert scales[0] == pytest.approx(0.1) and scales[1] == pytest.approx(math.sqrt(0.1))
-    assert scales[2] == pytest.approx(math.sqrt(0.1) * 0.1)
+    assert scales[2] == pytest.approx(0.1)
     assert run["stabilization"]["relaxation_steps"] == len(scales) - 1  # the failed one undone
     assert rows[-1]["tip.y"] == pytest.approx(plain[-1]["tip.y"], rel=1e-6)
 
 
-def test_the_relaxation_factor_carries_over_to_the_next_step(tmp_path, monkeypatch):
-    """Repeats with the full reduction (c × 0.1 from the step's c) are made to fail. A step
-    whose first repeat failed and √0.1 converged starts the next step's relaxation with √0.1;
-    one that converged at its first repeat starts the next with the square (0.1)."""
+def test_the_gentler_relaxation_factor_stays_until_four_relaxations_pass(tmp_path, monkeypatch):
+    """Repeats that reduce the damping by the full factor 0.1 are made to fail. The first one
+    does, √0.1 converges and stays for the next steps; after four relaxations without a
+    failed repeat (steps 2–5) the factor is squared back to 0.1, fails again in step 6, and
+    √0.1 stays for steps 7 and 8."""
     from petsc4py import PETSc
 
     from fdpetsc import solver
 
     (tmp_path / "failing").mkdir()
-    first = []  # damping scales of the repeats that start a step's relaxation
+    tried = []  # (step, factor) of every repeat
     original = solver.LoadStepper._solve_step
+    base = {}
 
     def solve_step(self, U, U_n, target, step):
         scale = self.problem.stabilization.scale
-        if 0.09 < scale < 1.0:  # later repeats of a step are at ≤ √0.1 × 0.1
-            first.append(scale)
-            if scale == pytest.approx(0.1):
-                return solver.Attempt(PETSc.SNES.ConvergedReason.DIVERGED_MAX_IT, 0, [1.0])
-        return original(self, U, U_n, target, step)
+        if scale == 1.0:  # the step's own solve
+            base["scale"] = 1.0
+            return original(self, U, U_n, target, step)
+        factor = scale / base["scale"]
+        tried.append((step, factor))
+        if factor == pytest.approx(0.1):
+            return solver.Attempt(PETSc.SNES.ConvergedReason.DIVERGED_MAX_IT, 0, [1.0])
+        attempt = original(self, U, U_n, target, step)
+        if attempt.accepted:
+            base["scale"] = scale
+        return attempt
 
     monkeypatch.setattr(solver.LoadStepper, "_solve_step", solve_step)
-    rows, run = tip_after_run(tmp_path / "failing", stabilized_cantilever("out", 1.0))
-    assert [r["load_factor"] for r in rows[1:]] == [0.25, 0.5, 0.75, 1.0]
+    scene = stabilized_cantilever("out", 1.0)
+    scene["solver"]["steps"] = 8
+    rows, run = tip_after_run(tmp_path / "failing", scene)
+    assert len(rows) == 9 and rows[-1]["load_factor"] == 1.0
     g = math.sqrt(0.1)
-    assert first == pytest.approx([0.1, g, g, 0.1, g, g])
+    first = {}
+    for step, factor in tried:
+        first.setdefault(step, []).append(factor)
+    starts = [first[s][:2] if first[s][0] == pytest.approx(0.1) else first[s][:1]
+              for s in sorted(first)]
+    assert starts == [pytest.approx(x) for x in
+                      ([0.1, g], [g], [g], [g], [g], [0.1, g], [g], [g])]
+    assert all(f == pytest.approx(g) for s in first for f in first[s][1:])
