@@ -80,7 +80,7 @@ MUMPS_WORKSPACE_ERRORS = (-8, -9, -17, -20)
 MAX_WORKSPACE_PERCENT = 1000  # ICNTL(14) is raised by doubling up to this
 DIVERGENCE_FACTOR = 1.0e8  # |R| above this multiple of the increment's first residual: diverged
 MAX_FAILED_REPEATS = 2  # relaxation repeats in a row that fail end a step's relaxation (λ < 1)
-RELAXATION_RECOVERY = 4  # relaxations without a failed repeat before the factor is squared
+RELAXATION_RECOVERY = 4  # relaxations whose repeats all converged before the factor is squared
 MAX_RESOLVES = 5  # re-solves of one step for contact pairs found only at its converged state
 
 
@@ -430,8 +430,8 @@ class LoadStepper:
         factor (a gentler reduction), which then stays, also for the next steps: the braid's
         soft modes change slowly, and a factor that failed once mostly fails again, each time
         at the cost of ``max_iterations`` (the PED: the first repeat of most steps at × 0.1).
-        After ``RELAXATION_RECOVERY`` relaxations in a row without a failed repeat the factor
-        is squared (down to ``RELAXATION_FACTOR``), as a cut increment grows again after easy
+        After ``RELAXATION_RECOVERY`` relaxations in a row whose repeats all converged (a step
+        whose drag needed no repeat does not count) the factor is squared (down to ``RELAXATION_FACTOR``), as a cut increment grows again after easy
         steps. Before λ = 1, ``MAX_FAILED_REPEATS`` repeats in a row that do not converge end
         the relaxation of the step (even a gentler one then seldom does: the repeat must move
         the braid as far as the drag held it back). The state kept is the last converged one,
@@ -440,7 +440,7 @@ class LoadStepper:
         stab = self.problem.stabilization
         its_all, history_all = 0, []
         factor = self.relaxation_factor
-        any_failed = False
+        any_failed = converged_any = False
         force = stab.force()
         tol = self._drag_tolerance(target)
         failed = 0  # consecutive repeats that did not converge
@@ -465,6 +465,7 @@ class LoadStepper:
                 any_failed = True
                 continue
             failed = 0
+            converged_any = True
             history_all += attempt.history
             new = stab.force()
             tol = self._drag_tolerance(target)
@@ -481,7 +482,8 @@ class LoadStepper:
                      f"{force:.3e} is above {bound} {tol:.3e} after {after}: this state is not "
                      "a static equilibrium to that tolerance "
                      "(solver.stabilization.relaxation_steps, docs/solver.md)")
-        self.clean_relaxations = 0 if any_failed else self.clean_relaxations + 1
+        if any_failed or converged_any:  # one that repeated nothing says nothing of the factor
+            self.clean_relaxations = 0 if any_failed else self.clean_relaxations + 1
         if self.clean_relaxations >= RELAXATION_RECOVERY:
             factor = max(factor * factor, RELAXATION_FACTOR)
             self.clean_relaxations = 0

@@ -250,17 +250,13 @@ def test_a_relaxation_repeat_that_fails_is_undone_and_retried_gentler(tmp_path, 
     assert rows[-1]["tip.y"] == pytest.approx(plain[-1]["tip.y"], rel=1e-6)
 
 
-def test_the_gentler_relaxation_factor_stays_until_four_relaxations_pass(tmp_path, monkeypatch):
-    """Repeats that reduce the damping by the full factor 0.1 are made to fail. The first one
-    does, √0.1 converges and stays for the next steps; after four relaxations without a
-    failed repeat (steps 2–5) the factor is squared back to 0.1, fails again in step 6, and
-    √0.1 stays for steps 7 and 8."""
+def repeats_at_full_reduction_fail(monkeypatch, tried):
+    """Make every relaxation repeat whose factor (damping against that of the last converged
+    solve of its step) is 0.1 fail; record (step, factor) of every repeat in ``tried``."""
     from petsc4py import PETSc
 
     from fdpetsc import solver
 
-    (tmp_path / "failing").mkdir()
-    tried = []  # (step, factor) of every repeat
     original = solver.LoadStepper._solve_step
     base = {}
 
@@ -279,16 +275,53 @@ def test_the_gentler_relaxation_factor_stays_until_four_relaxations_pass(tmp_pat
         return attempt
 
     monkeypatch.setattr(solver.LoadStepper, "_solve_step", solve_step)
+
+
+def first_factors(tried):
+    """Per step, the factors of its repeats up to the first that converged (0.1 fails)."""
+    per_step = {}
+    for step, factor in tried:
+        per_step.setdefault(step, []).append(factor)
+    return [f[:2] if f[0] == pytest.approx(0.1) else f[:1] for _, f in sorted(per_step.items())]
+
+
+def test_the_gentler_relaxation_factor_stays_until_four_relaxations_pass(tmp_path, monkeypatch):
+    """Repeats that reduce the damping by the full factor 0.1 are made to fail. The first one
+    does, √0.1 converges and stays for the next steps; after four relaxations without a
+    failed repeat (steps 2–5) the factor is squared back to 0.1, fails again in step 6, and
+    √0.1 stays for steps 7 and 8."""
+    tried = []
+    repeats_at_full_reduction_fail(monkeypatch, tried)
     scene = stabilized_cantilever("out", 1.0)
     scene["solver"]["steps"] = 8
+    (tmp_path / "failing").mkdir()
     rows, run = tip_after_run(tmp_path / "failing", scene)
     assert len(rows) == 9 and rows[-1]["load_factor"] == 1.0
     g = math.sqrt(0.1)
-    first = {}
-    for step, factor in tried:
-        first.setdefault(step, []).append(factor)
-    starts = [first[s][:2] if first[s][0] == pytest.approx(0.1) else first[s][:1]
-              for s in sorted(first)]
-    assert starts == [pytest.approx(x) for x in
-                      ([0.1, g], [g], [g], [g], [g], [0.1, g], [g], [g])]
-    assert all(f == pytest.approx(g) for s in first for f in first[s][1:])
+    assert first_factors(tried) == [pytest.approx(x) for x in
+                                    ([0.1, g], [g], [g], [g], [g], [0.1, g], [g], [g])]
+    assert all(f == pytest.approx(g) for _, f in tried if f != pytest.approx(0.1))
+
+
+def test_steps_that_need_no_relaxation_repeat_do_not_restore_the_full_reduction(tmp_path,
+                                                                             monkeypatch):
+    """As above, but steps 2–5 keep their drag (a tolerance they always pass): they repeat
+    nothing, so they say nothing of the factor, and step 6 starts with √0.1 again."""
+    from fdpetsc import solver
+
+    tried = []
+    repeats_at_full_reduction_fail(monkeypatch, tried)
+    original = solver.LoadStepper._drag_tolerance
+
+    def drag_tolerance(self, target):
+        return math.inf if 0.2 < target < 0.7 else original(self, target)
+
+    monkeypatch.setattr(solver.LoadStepper, "_drag_tolerance", drag_tolerance)
+    scene = stabilized_cantilever("out", 1.0)
+    scene["solver"]["steps"] = 8
+    (tmp_path / "failing").mkdir()
+    rows, _ = tip_after_run(tmp_path / "failing", scene)
+    assert rows[-1]["load_factor"] == 1.0
+    g = math.sqrt(0.1)
+    assert sorted({step for step, _ in tried}) == [0, 5, 6, 7]
+    assert first_factors(tried) == [pytest.approx(x) for x in ([0.1, g], [g], [g], [g])]
