@@ -68,9 +68,9 @@ def entry_scale(gap, dgap, g_act, fraction):
     crossing from 3.04 to 1.02 µm with g_act = 3 µm: 0.7 N where equilibrium needs a few mN),
     the next step pushes it back out, and Newton cycles. 1.0 for laws without a range
     (g_act = 0) and when no point enters that deep."""
+    if g_act <= 0.0:
+        return 1.0
     gap, dgap = np.asarray(gap), np.asarray(dgap)
     floor = (1.0 - fraction) * g_act
     deep = (gap > g_act) & (gap + dgap < floor)  # NaN gaps (no surface) never are
-    if g_act <= 0.0 or not deep.any():
-        return 1.0
-    return float(np.min((gap[deep] - floor) / -dgap[deep]))
+    return float(np.min((gap[deep] - floor) / -dgap[deep])) if deep.any() else 1.0

@@ -285,6 +285,15 @@ def first_factors(tried):
     return [f[:2] if f[0] == pytest.approx(0.1) else f[:1] for _, f in sorted(per_step.items())]
 
 
+def eight_step_cantilever(tmp_path):
+    """The stabilized cantilever in 8 load steps; its monitor rows."""
+    scene = stabilized_cantilever("out", 1.0)
+    scene["solver"]["steps"] = 8
+    (tmp_path / "failing").mkdir()
+    rows, _ = tip_after_run(tmp_path / "failing", scene)
+    return rows
+
+
 def test_the_gentler_relaxation_factor_stays_until_four_relaxations_pass(tmp_path, monkeypatch):
     """Repeats that reduce the damping by the full factor 0.1 are made to fail. The first one
     does, √0.1 converges and stays for the next steps; after four relaxations without a
@@ -292,10 +301,7 @@ def test_the_gentler_relaxation_factor_stays_until_four_relaxations_pass(tmp_pat
     √0.1 stays for steps 7 and 8."""
     tried = []
     repeats_at_full_reduction_fail(monkeypatch, tried)
-    scene = stabilized_cantilever("out", 1.0)
-    scene["solver"]["steps"] = 8
-    (tmp_path / "failing").mkdir()
-    rows, run = tip_after_run(tmp_path / "failing", scene)
+    rows = eight_step_cantilever(tmp_path)
     assert len(rows) == 9 and rows[-1]["load_factor"] == 1.0
     g = math.sqrt(0.1)
     assert first_factors(tried) == [pytest.approx(x) for x in
@@ -317,10 +323,7 @@ def test_steps_that_need_no_relaxation_repeat_do_not_restore_the_full_reduction(
         return math.inf if 0.2 < target < 0.7 else original(self, target)
 
     monkeypatch.setattr(solver.LoadStepper, "_drag_tolerance", drag_tolerance)
-    scene = stabilized_cantilever("out", 1.0)
-    scene["solver"]["steps"] = 8
-    (tmp_path / "failing").mkdir()
-    rows, _ = tip_after_run(tmp_path / "failing", scene)
+    rows = eight_step_cantilever(tmp_path)
     assert rows[-1]["load_factor"] == 1.0
     g = math.sqrt(0.1)
     assert sorted({step for step, _ in tried}) == [0, 5, 6, 7]
