@@ -48,6 +48,9 @@ STATUS_INACTIVE = 1  # converged, owned, Φ' = Φ'' = 0 (ḡ > 0 for the linear 
 STATUS_OUTSIDE = 2  # CPP outside this pair's half-open parameter domain (a neighbour owns it)
 STATUS_DEGENERATE = 3  # (near) parallel tangents or d_bb = 0: no unique projection / normal
 STATUS_NOT_CONVERGED = 4  # no start point converged within MAX_ITER
+# Converged, not owned, within NEAR_REACH of the element; law values are computed. Internal:
+# ``pairs.evaluate_pairs`` makes it ACTIVE/INACTIVE (the pair holds the point) or OUTSIDE.
+STATUS_NEAR = 5
 
 
 MAX_ITER = 50
@@ -55,8 +58,9 @@ RES_TOL = 1e-6  # max_i |p_i| / (|r_i,ξ| d_bb): cosine between Δr and each tan
 INC_TOL = 1e-10  # |Δξ|, |Δη| of the last Newton step
 # det(H) / (|r1,ξ|² |r2,η|²) is sin²(angle between the tangents) for straight elements and
 # scale-free, unlike 4C's raw det(H) < 1e-12. 1e-8 is an angle of 0.0057°: below it H⁻¹
-# (and with it the tangent) is amplified by > 1e8. Negative values (a saddle, not a
-# minimum of the distance) are degenerate too.
+# (and with it the tangent) is amplified by > 1e8. At a converged point negative values (a
+# saddle, not a minimum of the distance) are degenerate too; during the iteration they mean
+# a Gauss–Newton step (``_newton``).
 DET_TOL = 1e-8
 # Newton iterates leaving |ξ|, |η| ≤ XI_BOUND are stopped: the CPP is then far outside the
 # element and the cubic extrapolated beyond its element means nothing.
@@ -66,6 +70,20 @@ XI_BOUND = 3.0
 # the node makes a crossing exactly at a node (ξ = 1 ± round-off on one element, −1 ±
 # round-off on the next) belong to the element starting there, whatever the round-off.
 XI_NODE_TOL = 1e-9
+# How far past its element (in ξ, η) a pair may hold a converged CPP that no other pair on
+# the same two wires holds (``pairs.evaluate_pairs``). A pair's projection finds one
+# stationary point of the distance; where the wires of a crossing are bent around each
+# other one element pair can hold two (the full PED at a tube corner: minima 0.13 mm apart
+# on both wires, 2.54 and 2.65 µm gaps, at a 22° crossing). The one next to a node then
+# belongs to the neighbouring pair, which finds it just outside its element (η = 1.003) and,
+# without this reach, drops it: the point has no force and no stiffness, the next Newton
+# step drives the wires 2.9 µm into each other there, the pair regains it deep in the force
+# range, and Newton cycles. A quarter of the parameter range is 1/8 of the element length,
+# over which the cubic extrapolated beyond the node still follows the centerline closely.
+NEAR_REACH = 0.25
+# Points of two pairs on the same two wires closer than this fraction of the element
+# length (on both wires) are the same contact point.
+SAME_POINT_TOL = 0.05
 # d_bb below this fraction of the element lengths: the normal is undefined (centerlines
 # intersect), treated as degenerate.
 D_REL_TOL = 1e-13
@@ -118,8 +136,15 @@ def _newton(xt1, l1, xt2, l2, xi, eta, dscale):
         h12 = -_dot(r1x, r2x)
         h22 = a2 - _dot(dr, r2xx)
         det = h11 * h22 - h12 * h12
-        if det < DET_TOL * a1 * a2:
-            return xi, eta, STATUS_DEGENERATE, it + 1
+        minimum = det >= DET_TOL * a1 * a2
+        if not minimum:
+            # Gauss–Newton (the curvature terms dropped): positive definite unless the
+            # tangents are parallel, so it still descends where curved wires make H
+            # indefinite away from the minimum (bent PED crossings lost their contact here).
+            h11, h22 = a1, a2
+            det = a1 * a2 - h12 * h12
+            if det < DET_TOL * a1 * a2:
+                return xi, eta, STATUS_DEGENERATE, it + 1
         dxi = -(h22 * p1 - h12 * p2) / det
         deta = -(h11 * p2 - h12 * p1) / det
         xi += dxi
@@ -127,7 +152,7 @@ def _newton(xt1, l1, xt2, l2, xi, eta, dscale):
         d = max(np.sqrt(_dot(dr, dr)), dscale)
         res = max(abs(p1) / np.sqrt(a1), abs(p2) / np.sqrt(a2)) / d
         if res < RES_TOL and abs(dxi) < INC_TOL and abs(deta) < INC_TOL:
-            return xi, eta, STATUS_ACTIVE, it + 1
+            return xi, eta, STATUS_ACTIVE if minimum else STATUS_DEGENERATE, it + 1
         if abs(xi) > XI_BOUND or abs(eta) > XI_BOUND:
             return xi, eta, STATUS_OUTSIDE, it + 1
     return xi, eta, STATUS_NOT_CONVERGED, MAX_ITER
@@ -212,11 +237,12 @@ def _pair_state(xt1, l1, xt2, l2, R1, R2, n_prev, use_prev, law, params, xi0, et
     g = s * d - R1 - R2
     if status == STATUS_ACTIVE:
         if not (owns(xi, closed1) and owns(eta, closed2)):
-            status = STATUS_OUTSIDE
+            near = abs(xi) <= 1.0 + NEAR_REACH and abs(eta) <= 1.0 + NEAR_REACH
+            status = STATUS_NEAR if near else STATUS_OUTSIDE
     phi, dphi, ddphi = 0.0, 0.0, 0.0
-    if status == STATUS_ACTIVE:
+    if status == STATUS_ACTIVE or status == STATUS_NEAR:
         phi, dphi, ddphi = penalty_law(law, params, g)
-        if ddphi == 0.0 and dphi == 0.0:
+        if status == STATUS_ACTIVE and ddphi == 0.0 and dphi == 0.0:
             status = STATUS_INACTIVE
     scal[0] = g
     scal[1] = xi
@@ -295,6 +321,29 @@ def pair_states_kernel(xt1, l1, xt2, l2, R1, R2, n_prev, use_prev, law, params,
     for i in range(xt1.shape[0]):
         _pair_state(xt1[i], l1[i], xt2[i], l2[i], R1[i], R2[i], n_prev[i], use_prev[i],
                     law, params, xi0[i], eta0[i], closed1[i], closed2[i], scal[i], vec[i])
+
+
+@nb.njit(cache=True)
+def same_points(key, p1, p2, tol, first, others, lower_only):
+    """For each pair i in ``first``, whether a pair j ≠ i in ``others`` (both index arrays
+    into the pair arrays, ``others`` sorted by ``key``; with ``lower_only`` only j < i) has
+    the same wire-pair ``key`` and points within ``tol[i]`` of i's on both wires."""
+    out = np.zeros(first.shape[0], dtype=np.bool_)
+    okeys = key[others]
+    for k in range(first.shape[0]):
+        i = first[k]
+        j0 = np.searchsorted(okeys, key[i])
+        j1 = np.searchsorted(okeys, key[i], side="right")
+        for jj in range(j0, j1):
+            j = others[jj]
+            if j == i or (lower_only and j > i):
+                continue
+            d1 = np.sqrt(_dot(p1[i] - p1[j], p1[i] - p1[j]))
+            d2 = np.sqrt(_dot(p2[i] - p2[j], p2[i] - p2[j]))
+            if d1 < tol[i] and d2 < tol[i]:
+                out[k] = True
+                break
+    return out
 
 
 @nb.njit(cache=True)

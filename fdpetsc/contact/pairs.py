@@ -77,9 +77,29 @@ def _per_pair(value, m, dtype):
     return np.ascontiguousarray(np.broadcast_to(np.asarray(value, dtype=dtype), (m,)))
 
 
+def _past_end(xi, first, last):
+    """Parameters beyond a wire's end (no neighbouring element there)."""
+    return ((xi < -1.0) & first) | ((xi > 1.0) & _per_pair(last, xi.size, np.bool_))
+
+
+def _unheld(near, status, vec, wires, l_e):
+    """The pairs among ``near`` (converged CPPs just outside their elements) whose point no
+    owned pair and no earlier pair of ``near`` on the same two wires holds."""
+    w1, w2 = (_per_pair(w, status.size, np.int64) for w in wires)
+    key = w1 * (max(int(w1.max()), int(w2.max())) + 1) + w2
+    p1, p2 = vec[:, 6:9], vec[:, 9:12]
+    tol = _k.SAME_POINT_TOL * l_e
+    owned = np.flatnonzero((status == STATUS_ACTIVE) | (status == STATUS_INACTIVE))
+    owned = owned[np.argsort(key[owned], kind="stable")]
+    free = near[~_k.same_points(key, p1, p2, tol, near, owned, False)]
+    by_key = free[np.argsort(key[free], kind="stable")]
+    return free[~_k.same_points(key, p1, p2, tol, free, by_key, True)]
+
+
 def evaluate_pairs(xt1, l1, xt2, l2, R1, R2, eps=None, *, n_prev=None, has_prev=None,
                    use_history=False, xi0=None, eta0=None, closed1=False, closed2=False,
-                   law=LAW_LINEAR, params=None, min_angle=0.0):
+                   law=LAW_LINEAR, params=None, min_angle=0.0, wires=None, first1=False,
+                   first2=False):
     """Evaluate m beam-to-beam point-contact pairs.
 
     Parameters
@@ -97,6 +117,14 @@ def evaluate_pairs(xt1, l1, xt2, l2, R1, R2, eps=None, *, n_prev=None, has_prev=
     min_angle : radians. Point contact needs a unique closest point, which degrades as the
         centerlines turn parallel: a converged pair whose tangents at the closest points make
         an angle below ``min_angle`` is reported STATUS_DEGENERATE and contributes nothing.
+    wires : optional ((m,), (m,)) wire ids of the two elements. With them a pair also holds
+        a converged CPP up to ``_kernels.NEAR_REACH`` outside its elements when no other
+        pair on the same two wires holds that point (within ``SAME_POINT_TOL`` of the
+        element length on both wires; among such pairs the first holds it): the point a
+        neighbouring pair's projection missed because it found another minimum of the
+        distance (``_kernels.NEAR_REACH``), if a neighbouring element lies on that side:
+        ``first1``, ``first2`` ((m,) or scalar bool) mark the first element of its wire,
+        ``closed1``/``closed2`` the last. Without ``wires`` such a pair is OUTSIDE.
 
     Returns
     -------
@@ -132,11 +160,22 @@ def evaluate_pairs(xt1, l1, xt2, l2, R1, R2, eps=None, *, n_prev=None, has_prev=
         _per_pair(closed1, m, np.bool_), _per_pair(closed2, m, np.bool_), scal, vec)
     status = scal[:, 6].astype(np.int64)
     if min_angle > 0.0:
-        conv = np.flatnonzero((status == STATUS_ACTIVE) | (status == STATUS_INACTIVE))
+        conv = np.flatnonzero(np.isin(status, (STATUS_ACTIVE, STATUS_INACTIVE, _k.STATUS_NEAR)))
         t1 = unit_tangents(xt1[conv], l1[conv], scal[conv, 1])
         t2 = unit_tangents(xt2[conv], l2[conv], scal[conv, 2])
         parallel = np.abs(np.einsum("ij,ij->i", t1, t2)) > np.cos(min_angle)
         status[conv[parallel]] = STATUS_DEGENERATE
+    near = status == _k.STATUS_NEAR
+    status[near] = STATUS_OUTSIDE
+    past_end = (_past_end(scal[:, 1], _per_pair(first1, m, np.bool_), closed1)
+                | _past_end(scal[:, 2], _per_pair(first2, m, np.bool_), closed2))
+    claims = np.flatnonzero(near & ~past_end)
+    held = (_unheld(claims, status, vec, wires, np.minimum(l1, l2))
+            if claims.size and wires is not None else claims[:0])
+    near[held] = False
+    scal[np.ix_(np.flatnonzero(near), [3, 4, 8])] = 0.0  # no force where no pair holds it
+    status[held] = np.where((scal[held, 3] != 0.0) | (scal[held, 8] != 0.0),
+                            STATUS_ACTIVE, STATUS_INACTIVE)
     active = np.flatnonzero(status == STATUS_ACTIVE)
     res = np.empty((active.size, 24))
     tan = np.empty((active.size, 24, 24))

@@ -72,6 +72,7 @@ class BeamToBeamContact:
         self.family = (model.wire_family[lay.elem_wire]
                        if settings.candidates == "opposite_families" else None)
         self.closed = search.last_in_wire(lay.elem_wire)
+        self.first = search.first_in_wire(lay.elem_wire)
         self.l_e = kin.l_e
         self.owned = model.owned_elements(rank)
         self.cl_dofs = lay.elem_dofs[:, CENTERLINE_DOFS]
@@ -211,7 +212,8 @@ class BeamToBeamContact:
             self.radius[e1], self.radius[e2], law=law, params=params, n_prev=n_prev,
             has_prev=has, use_history=use_history, xi0=start[:, 0], eta0=start[:, 1],
             closed1=self.closed[e1], closed2=self.closed[e2],
-            min_angle=np.radians(self.s.min_angle))
+            min_angle=np.radians(self.s.min_angle), wires=(self.wire[e1], self.wire[e2]),
+            first1=self.first[e1], first2=self.first[e2])
 
     def _within_reach(self, view, dview=None, limit=0.0):
         """The candidates that may have force at this state: those whose elements moved

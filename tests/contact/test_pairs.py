@@ -95,6 +95,31 @@ def test_projection_matches_scipy_minimisation():
         assert abs(out.gap[k] - (dist - 0.2)) < 1e-12
 
 
+def test_projection_descends_where_curvature_makes_the_hessian_indefinite():
+    """Strongly bent elements 0.05 apart: at the chords' closest points the Hessian of ½|Δr|²
+    is indefinite (the Newton step would climb), but the pair has a minimum. The projection
+    takes Gauss–Newton steps there and finds it (pure Newton stopped: DEGENERATE)."""
+    rng = np.random.default_rng(2363)  # found by searching seeds for this situation
+    xi_s, eta_s = rng.uniform(-0.8, 0.8, 2)
+    xt1, xt2, _ = crossing_pair(rng, xi_s, eta_s, 0.05, bend=1.0)
+
+    def hessian(xi, eta):
+        r1, r1x, r1xx = hermite(xt1, 2.0, xi)
+        r2, r2x, r2xx = hermite(xt2, 2.0, eta)
+        dr = r1 - r2
+        return np.array([[r1x @ r1x + dr @ r1xx, -(r1x @ r2x)],
+                         [-(r1x @ r2x), r2x @ r2x - dr @ r2xx]])
+
+    from fdpetsc.contact._kernels import chord_start
+    assert np.linalg.eigvalsh(hessian(*chord_start(xt1, xt2)))[0] < 0
+    assert np.linalg.eigvalsh(hessian(xi_s, eta_s))[0] > 0
+    out = evaluate_pairs(xt1[None], 2.0, xt2[None], 2.0, 0.02, 0.02, eps=1.0)
+    assert out.status[0] == STATUS_INACTIVE  # converged, gap 0.05 − 0.04 > 0
+    assert out.xi[0] == pytest.approx(xi_s, abs=1e-9)
+    assert out.eta[0] == pytest.approx(eta_s, abs=1e-9)
+    assert out.gap[0] == pytest.approx(0.01, abs=1e-12)
+
+
 def test_right_angle_crossing_force_is_eps_delta():
     l_e, R1, R2, eps, delta = 2.0, 0.25, 0.35, 1.0e3, 0.013
     xt1 = np.array([-1, 0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0.0])
@@ -119,8 +144,10 @@ def test_right_angle_crossing_force_is_eps_delta():
     assert out.active.size == 0 and out.residual.shape == (0, 24)
 
 
+# The last two put the stationary point just outside an element: held there (``wires``).
 FD_CASES = [(0, 0.1, -0.3, False), (1, 0.95, 0.2, False), (2, -0.95, 0.95, False),
-            (3, 0.4, -0.95, True), (4, -0.95, 0.6, True), (5, 0.3, 0.5, True)]
+            (3, 0.4, -0.95, True), (4, -0.95, 0.6, True), (5, 0.3, 0.5, True),
+            (6, 1.12, 0.3, False), (9, -0.3, -1.12, True)]
 
 
 @pytest.mark.parametrize("seed,xi_s,eta_s,flip", FD_CASES)
@@ -133,7 +160,8 @@ def test_residual_and_tangent_by_finite_differences(seed, xi_s, eta_s, flip):
     n_prev = -n if flip else n
     # warm start at the constructed stationary point: curved pairs may have another one
     base = evaluate_pairs(xt1[None], l_e, xt2[None], l_e, R, R, eps=eps,
-                          n_prev=n_prev[None], use_history=True, xi0=[xi_s], eta0=[eta_s])
+                          n_prev=n_prev[None], use_history=True, xi0=[xi_s], eta0=[eta_s],
+                          wires=(0, 1))
     assert base.status[0] == STATUS_ACTIVE
     assert base.sign[0] == (-1.0 if flip else 1.0)
     assert abs(base.xi[0] - xi_s) < 1e-9 and abs(base.eta[0] - eta_s) < 1e-9
@@ -144,7 +172,8 @@ def test_residual_and_tangent_by_finite_differences(seed, xi_s, eta_s, flip):
         Q[2 * i + 1, i] -= h
     pert = evaluate_pairs(Q[:, :12], l_e, Q[:, 12:], l_e, R, R, eps=eps,
                           n_prev=np.repeat(n_prev[None], 48, axis=0), use_history=True,
-                          xi0=np.full(48, base.xi[0]), eta0=np.full(48, base.eta[0]))
+                          xi0=np.full(48, base.xi[0]), eta0=np.full(48, base.eta[0]),
+                          wires=(np.arange(48), np.arange(48, 96)))  # 48 separate braids
     assert (pert.status == STATUS_ACTIVE).all()
     grad_fd = (pert.potential[0::2] - pert.potential[1::2]) / (2 * h)
     res = base.residual[0]
@@ -233,6 +262,52 @@ def test_crossing_at_shared_node_is_claimed_once(offset):
     # the element starting at the node claims it
     assert out.status[1] == STATUS_ACTIVE and out.status[3] == STATUS_ACTIVE
     assert abs(out.xi[1] + 1) < 1e-9 and abs(out.xi[0] - 1) < 1e-9
+
+
+def _straight_wire_and_crosser(past_node):
+    """Elements (e, e+1) of a straight wire along x with their node at the origin, and a
+    crosser 0.35 above the wire at x = ``past_node`` (inside e+1), perpendicular to it."""
+    t = np.array([1.0, 0, 0])
+    ea = np.concatenate([[-2.0, 0, 0], t, [0.0, 0, 0], t])
+    eb = np.concatenate([[0.0, 0, 0], t, [2.0, 0, 0], t])
+    u = np.array([0, 1.0, 0])
+    centre = np.array([past_node, 0, 0.35])
+    return ea, eb, np.concatenate([centre - u, u, centre + u, u])
+
+
+def test_point_a_neighbour_missed_is_held_just_past_the_element():
+    """A converged CPP just past an element's end node belongs to the next element; a pair
+    holds it there only when no pair on the same two wires does (``wires``): once, with the
+    force of the owner, not past NEAR_REACH and not past a wire's end."""
+    l_e, R = 2.0, 0.2
+    ea, eb, xc = _straight_wire_and_crosser(0.1)  # ξ = 1.1 on e, −0.9 on e+1
+
+    def pairs(wire_elems, **kw):
+        n = len(wire_elems)
+        return evaluate_pairs(np.array(wire_elems), l_e, np.repeat(xc[None], n, axis=0), l_e,
+                              R, R, eps=1.0, **kw)
+
+    both = pairs([ea, eb], wires=(0, 1))
+    assert list(both.status) == [STATUS_OUTSIDE, STATUS_ACTIVE]
+    assert both.force[0] == 0.0 and both.potential[0] == 0.0 and both.force[1] > 0.0
+    alone = pairs([ea], wires=(0, 1))
+    assert alone.status[0] == STATUS_ACTIVE and alone.xi[0] == pytest.approx(1.1)
+    # a straight wire's cubic extrapolates exactly: the owner's gap and force on the crosser
+    assert alone.gap[0] == pytest.approx(both.gap[1], abs=1e-12)
+    np.testing.assert_allclose(alone.residual[0, 12:], both.residual[0, 12:], atol=1e-12)
+    assert pairs([ea]).status[0] == STATUS_OUTSIDE  # without wires: the strict domains
+    twice = pairs([ea, ea], wires=(0, 1))
+    assert list(twice.status) == [STATUS_ACTIVE, STATUS_OUTSIDE]
+    other_wire = pairs([ea, ea], wires=([0, 2], 1))  # different wires: different points
+    assert list(other_wire.status) == [STATUS_ACTIVE, STATUS_ACTIVE]
+    ea, eb, xc = _straight_wire_and_crosser(0.3)  # ξ = 1.3 > 1 + NEAR_REACH
+    assert pairs([ea], wires=(0, 1)).status[0] == STATUS_OUTSIDE
+    ea, eb, xc = _straight_wire_and_crosser(-0.1)  # ξ = −1.1 on e+1: before its start
+    assert pairs([eb], wires=(0, 1)).status[0] == STATUS_ACTIVE
+    assert pairs([eb], wires=(0, 1), first1=True).status[0] == STATUS_OUTSIDE
+    ea, eb, xc = _straight_wire_and_crosser(2.1)  # ξ = 1.1 on e+1: past its end
+    assert pairs([eb], wires=(0, 1)).status[0] == STATUS_ACTIVE
+    assert pairs([eb], wires=(0, 1), closed1=True).status[0] == STATUS_OUTSIDE
 
 
 def test_last_element_of_wire_is_closed():
