@@ -50,8 +50,10 @@
 #   0.05 keeps up to 5 % of the force scale of drag before λ = 1 (0.006–0.02 N against 13–29 N
 #   of radial tube force, steps 13–19: no repeat, 21–43 s per step); λ = 1 is relaxed fully.
 # - Status: not yet run to λ = 1 (docs/validation.md): on 2 ranks it reached λ = 0.0853 in 26
-#   steps and 36 min, then step 27 converged at no Δλ down to 8e-5 (an earlier version of the
-#   settings stopped so at λ = 0.1001); a run continues from its checkpoint with
+#   steps and 36 min, where step 27 converged at no Δλ down to 8e-5 because a contact point
+#   at bent crossings was held by no element pair (fixed, docs/contact.md); it then reached
+#   λ = 0.0927 in 30 steps, and step 31 converges too slowly at every Δλ tried (a ring of
+#   crossings 14.2–14.3 mm along the wires); a run continues from its checkpoint with
 #   `fdpetsc run cases/stepwise/stepwise.yaml --np 2 --restart`.
 # Variants of the braiding angle (the paper's ±4°): stepwise_133.6.yaml, stepwise_141.6.yaml.
 title: stepwise compression (PED, braiding angle 137.6°)
