@@ -55,8 +55,8 @@
 #   λ = 0.0927 in 30 steps, and step 31 converges too slowly at every Δλ tried (a ring of
 #   crossings 14.2–14.3 mm along the wires); a run continues from its checkpoint with
 #   `fdpetsc run cases/stepwise/stepwise.yaml --np 2 --restart`. Held at its wide (back)
-#   end instead, the braid lengthens forward and ran to λ = 0.127 in 27 min; it needs a tube
-#   extended ≈ 16 mm at the front to reach λ = 1 (docs/validation_discussion.md).
+#   end instead, the braid lengthens forward and ran to λ = 0.127 in 27 min; with a tube
+#   extended 16 mm at the front for λ = 1 that is stepwise_wide_end.yaml.
 # Variants of the braiding angle (the paper's ±4°): stepwise_133.6.yaml, stepwise_141.6.yaml.
 title: stepwise compression (PED, braiding angle 137.6°)
 braid:

@@ -1,0 +1,70 @@
+# stepwise.yaml held at its wide end: the back wire ends (in segment 5) keep only their
+# radial motion, the front ends only lose the circumferential one, so the braid lengthens
+# forward as it is compressed, and the tube's transitions, which push the braid towards the
+# wide end, compress it against the held ends instead of pulling it from held front ends.
+# Held so, the braid ran to λ = 0.127 in 27 min on 2 ranks, lengthening (front ends 2.1 mm
+# forward) and following the tube, where the front-held case stalls at λ = 0.093
+# (docs/validation_discussion.md). Lengthening to ≈ 36 mm against its held back end, it
+# reaches ≈ 16 mm before the braid's start, so the tube starts 16 mm earlier (axis start
+# z = −23, length 64, every segment centre + 16 mm): the same radius field over the braid's
+# span, the first segment extended forward (k_x (l_MC − X) is unchanged, so every point of
+# the original tube follows the same path in λ). Everything else: stepwise.yaml.
+# Status: started at the end of the ninth session, not yet run to λ = 1; it continues from
+# its checkpoint with `fdpetsc run cases/stepwise/stepwise_wide_end.yaml --np 2 --restart`.
+title: stepwise compression (PED, braiding angle 137.6°, held at its wide end)
+braid:
+  wires_per_family: 24
+  radius: 2.125
+  length: 20
+  pitch_angle: 68.8
+  wire_radius: 0.015
+  interweave: {amplitude: 0.027, every: 1}
+  elements_per_wire: 299
+  material: {E: 83000, G: 41500}
+node_sets:
+  front: {braid: ends_start}
+  back: {braid: ends_end}
+boundary:
+  - {set: front, fix: [x], frame: local}
+  - {set: back, fix: [x, z, rx, ry, rz, tx, ty, tz], frame: local}
+couplings:
+  - {type: positional, pairs: coinciding_wire_ends, penalty: 1.0e3, tolerance: 0.05}
+contact:
+  beam_to_beam: {penalty: {start: 1, end: 8500}, candidates: opposite_families,
+                 law: linear_quadratic, regularization: 0.003}
+  beam_to_surface: {surface: tube, penalty: 100, law: linear_quadratic, regularization: 0.003}
+surfaces:
+  tube:
+    type: tube
+    axis: {start: [0, 0, -23], direction: [0, 0, 1]}
+    length: 64
+    inner_radius: 2.25
+    thickness: 0.1
+    motion:
+      type: stepwise
+      transition: 1.0625
+      k_t: 2
+      k_x: 0.588235
+      segments:
+        - {center: 18.83, radius: 1.00}
+        - {center: 24.50, radius: 1.25}
+        - {center: 30.17, radius: 1.50}
+        - {center: 35.83, radius: 1.75}
+        - {center: 41.50, radius: 2.00}
+        - {center: 47.17, radius: 2.25}
+solver:
+  steps: 200
+  max_step: 0.01
+  max_iterations: 30
+  easy_iterations: 10
+  max_increment: 0.05
+  max_gap_change: 0.003
+  max_range_entry: 0.1
+  line_search: basic
+  stabilization: {damping: 0.1, relaxation_tolerance: 0.05}
+output:
+  dir: ../../out/stepwise_wide_end
+  every: 5
+  monitors:
+    - {name: front, set: front, quantity: displacement}
+    - {name: back, set: back, quantity: displacement}
