@@ -432,9 +432,10 @@ class LoadStepper:
         at the cost of ``max_iterations`` (the PED: the first repeat of most steps at × 0.1).
         After ``RELAXATION_RECOVERY`` relaxations in a row whose repeats all converged (a step
         whose drag needed no repeat does not count) the factor is squared (down to
-        ``RELAXATION_FACTOR``), as a cut increment grows again after easy steps. Before λ = 1, ``MAX_FAILED_REPEATS`` repeats in a row that do not converge end
-        the relaxation of the step (even a gentler one then seldom does: the repeat must move
-        the braid as far as the drag held it back). The state kept is the last converged one,
+        ``RELAXATION_FACTOR``), as a cut increment grows again after easy steps. Before
+        λ = 1, ``MAX_FAILED_REPEATS`` repeats in a row that do not converge end the
+        relaxation of the step (even a gentler one then seldom does: the repeat must move the
+        braid as far as the drag held it back). The state kept is the last converged one,
         whose stabilization force is logged. Returns (iterations, |R| history) of the
         repeats."""
         stab = self.problem.stabilization

@@ -79,7 +79,9 @@ def _per_pair(value, m, dtype):
 
 def _past_end(xi, first, last):
     """Parameters beyond a wire's end (no neighbouring element there)."""
-    return ((xi < -1.0) & first) | ((xi > 1.0) & _per_pair(last, xi.size, np.bool_))
+    m = xi.size
+    return (((xi < -1.0) & _per_pair(first, m, np.bool_))
+            | ((xi > 1.0) & _per_pair(last, m, np.bool_)))
 
 
 def _unheld(near, status, vec, wires, l_e):
@@ -167,8 +169,7 @@ def evaluate_pairs(xt1, l1, xt2, l2, R1, R2, eps=None, *, n_prev=None, has_prev=
         status[conv[parallel]] = STATUS_DEGENERATE
     near = status == _k.STATUS_NEAR
     status[near] = STATUS_OUTSIDE
-    past_end = (_past_end(scal[:, 1], _per_pair(first1, m, np.bool_), closed1)
-                | _past_end(scal[:, 2], _per_pair(first2, m, np.bool_), closed2))
+    past_end = _past_end(scal[:, 1], first1, closed1) | _past_end(scal[:, 2], first2, closed2)
     claims = np.flatnonzero(near & ~past_end)
     held = (_unheld(claims, status, vec, wires, np.minimum(l1, l2))
             if claims.size and wires is not None else claims[:0])

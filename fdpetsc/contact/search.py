@@ -189,14 +189,6 @@ def last_in_wire(wire):
     return last
 
 
-def first_in_wire(wire):
-    """(N,) bool: element is the first of its wire (no element before ξ = −1)."""
-    wire = np.asarray(wire)
-    first = np.ones(wire.shape[0], dtype=np.bool_)
-    first[1:] = wire[1:] != wire[:-1]
-    return first
-
-
 @nb.njit(cache=True)
 def _element_displacements(xt_now, xt_start, l_e, out):
     for e in range(xt_now.shape[0]):

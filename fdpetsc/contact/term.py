@@ -72,7 +72,7 @@ class BeamToBeamContact:
         self.family = (model.wire_family[lay.elem_wire]
                        if settings.candidates == "opposite_families" else None)
         self.closed = search.last_in_wire(lay.elem_wire)
-        self.first = search.first_in_wire(lay.elem_wire)
+        self.first = np.roll(self.closed, 1)  # the element after a wire's last is a first
         self.l_e = kin.l_e
         self.owned = model.owned_elements(rank)
         self.cl_dofs = lay.elem_dofs[:, CENTERLINE_DOFS]
