@@ -43,7 +43,10 @@ class CheckpointError(Exception):
 def _plain(value):
     """The scene as JSON values (dataclasses → dicts, tuples → lists, paths → strings)."""
     if dataclasses.is_dataclass(value):
-        return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
+        # A field added to the scene later, at its default, leaves the digest of the scenes
+        # written before it unchanged, so their checkpoints still restart.
+        return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value)
+                if not (f.metadata.get("compared_when_set") and getattr(value, f.name) == f.default)}
     if isinstance(value, Mapping):
         return {str(k): _plain(v) for k, v in value.items()}
     if isinstance(value, (list, tuple, np.ndarray)):

@@ -337,6 +337,20 @@ def test_restart_refusals(tmp_path, capsys):
     assert _restart_inprocess(path, out) == 2
 
 
+def test_a_scene_field_added_later_leaves_the_digests_of_older_scenes_alone():
+    """`surfaces.*.motion(stepwise).rounding` came after checkpoints existed: at its default
+    the section a digest is taken of has exactly the keys it had before, so their
+    checkpoints still restart; set, it is compared like any other key."""
+    from fdpetsc.checkpoint import _plain
+    from fdpetsc.scene.schema import Segment, StepwiseMotion
+
+    motion = dict(segments=(Segment(1.0, 1.0), Segment(3.0, 2.0)), transition=1.0, k_t=2.0,
+                  lambda_shift=0.01, k_x=0.5)
+    assert set(_plain(StepwiseMotion(**motion))) == {"segments", "transition", "k_t",
+                                                      "lambda_shift", "k_x", "plateau", "type"}
+    assert _plain(StepwiseMotion(**motion, rounding=0.25))["rounding"] == 0.25
+
+
 # -------------------------------------------------------------- contact state round trip
 def test_contact_state_survives_the_checkpoint(tmp_path):
     """The state a continuation needs comes back exactly: contact histories (normal and

@@ -8,9 +8,12 @@
 # reaches ≈ 16 mm before the braid's start, so the tube starts 16 mm earlier (axis start
 # z = −23, length 64, every segment centre + 16 mm): the same radius field over the braid's
 # span, the first segment extended forward (k_x (l_MC − X) is unchanged, so every point of
-# the original tube follows the same path in λ). Everything else: stepwise.yaml.
-# Status: started at the end of the ninth session, not yet run to λ = 1; it continues from
-# its checkpoint with `fdpetsc run cases/stepwise/stepwise_wide_end.yaml --np 2 --restart`.
+# the original tube follows the same path in λ). Corners of the tube's meridian rounded
+# (motion.rounding 0.25 mm, docs/surface.md): with the paper's sharp corners this scene
+# stalled at λ = 0.136, the largest residual in the tube contact of a ring of nodes 0.02 mm
+# behind the back end of the 3–4 transition. Everything else: stepwise.yaml.
+# Status: not yet run to λ = 1 (docs/validation.md); it continues from its checkpoint with
+# `fdpetsc run cases/stepwise/stepwise_wide_end.yaml --np 2 --restart`.
 title: stepwise compression (PED, braiding angle 137.6°, held at its wide end)
 braid:
   wires_per_family: 24
@@ -43,6 +46,7 @@ surfaces:
     motion:
       type: stepwise
       transition: 1.0625
+      rounding: 0.25
       k_t: 2
       k_x: 0.588235
       segments:

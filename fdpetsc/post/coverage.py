@@ -36,10 +36,11 @@ def metal_coverage(phi):
 def segment_plateaus(motion, length):
     """Axial plateaus of a ``stepwise`` motion's segments (docs/surface.md): segment i holds
     its target radius between the transitions (width ΔX_trans, centred between adjacent
-    centres) next to it, the first from X = 0, the last up to the tube length.
+    centres, widened by the corner ``rounding`` on both sides) next to it, the first from
+    X = 0, the last up to the tube length.
     Returns a list of dicts: ``segment`` (1-based), ``center``, ``radius``, ``X_lo``, ``X_hi``."""
     segs = sorted(motion["segments"], key=lambda s: s["center"])
-    half = 0.5 * motion["transition"]
+    half = 0.5 * motion["transition"] + motion.get("rounding", 0.0)
     c = [s["center"] for s in segs]
     mids = [0.5 * (a + b) for a, b in zip(c[:-1], c[1:])]
     lo = [0.0] + [m + half for m in mids]
@@ -99,9 +100,10 @@ def write(out_dir, samples, edges, r_w, tube=None, surface=None):
         if plateaus:
             for p in summary["segments"]:
                 ax.hlines(p["MCR_final"], p["X_lo"], p["X_hi"], colors="k", lw=2)
-            for p in plateaus[1:]:
-                ax.axvline(p["X_lo"] - 0.5 * surface["motion"]["transition"], ls="--",
-                           color="gray", lw=0.8)
+            motion = surface["motion"]
+            for p in plateaus[1:]:  # the transitions' middles
+                ax.axvline(p["X_lo"] - 0.5 * motion["transition"] - motion.get("rounding", 0.0),
+                           ls="--", color="gray", lw=0.8)
             ax.plot([], [], "k-", lw=2, label="segment plateaus, last step")
         ax.set_xlabel("axial position X [mm]")
         ax.set_ylabel("metal coverage ratio MCR [%]")

@@ -59,6 +59,7 @@ DEFAULTS = {
     "surfaces.*.motion(stepwise).lambda_shift": 0.01,
     "surfaces.*.motion(stepwise).k_x": "= 20 / surfaces.*.length",
     "surfaces.*.motion(stepwise).plateau": None,
+    "surfaces.*.motion(stepwise).rounding": 0.0,
     "couplings[].tolerance": "= tolerance_factor * largest contact radius",
     "couplings[].tolerance_factor": 2.5,
     "solver.steps": 10,
@@ -414,6 +415,8 @@ class StepwiseMotion:
     k_x: float
     plateau: Optional[float] = None
     type: str = "stepwise"
+    # Added after checkpoints existed: a restart compares it only when it is set.
+    rounding: float = field(default=0.0, metadata={"compared_when_set": True})
 
 Motion = Union[NoMotion, UniformMotion, CrimpFrontMotion, StepwiseMotion]
 
@@ -933,8 +936,8 @@ def _parse_motion(v, p, r0, length):
                                       gt=0),
             front_width=number(v["front_width"], join(p, "front_width"), gt=0), **ends)
     D = "surfaces.*.motion(stepwise)."
-    keys(v, p, ("type", "segments", "plateau", "transition", "k_t", "lambda_shift", "k_x"),
-         required=("segments", "transition"))
+    keys(v, p, ("type", "segments", "plateau", "transition", "k_t", "lambda_shift", "k_x",
+                "rounding"), required=("segments", "transition"))
     sp = join(p, "segments")
     segs = v["segments"]
     if not isinstance(segs, (list, tuple)) or not segs:
@@ -959,10 +962,14 @@ def _parse_motion(v, p, r0, length):
         pl = number(pl, join(p, "plateau"), gt=0)
     k_x = number(v["k_x"], join(p, "k_x")) if "k_x" in v else 20.0 / length
     k_t = number(_opt(v, "k_t", D + "k_t"), join(p, "k_t"), gt=0)
+    rounding = number(_opt(v, "rounding", D + "rounding"), join(p, "rounding"), ge=0)
+    if rounding > 0.5 * tr:
+        raise SceneError(join(p, "rounding"), f"must be <= transition / 2 = {0.5 * tr!r} "
+                                              f"(got {rounding!r})")
     return StepwiseMotion(segments=tuple(out), transition=tr, plateau=pl, k_t=k_t,
                           lambda_shift=number(_opt(v, "lambda_shift", D + "lambda_shift"),
                                               join(p, "lambda_shift")),
-                          k_x=k_x)
+                          k_x=k_x, rounding=rounding)
 
 
 def _parse_surfaces(v, p):

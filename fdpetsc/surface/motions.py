@@ -80,24 +80,48 @@ def crimp_front_radius(X, lam, p):
 
 
 @nb.njit(cache=True)
-def target_radius(X, p, offset):
-    """Stepwise target-radius field R_I(X) and dR_I/dX from the packed segment table.
+def _ramp(x, h):
+    """max(x, 0) convolved with the hat kernel K_h(y) = (h − |y|)/h² on [−h, h]: equal to
+    max(x, 0) for |x| ≥ h, a cubic between, C²; h = 0 is max(x, 0) itself. Returns the value
+    and its two derivatives (the second taken as 0 at the kink of h = 0)."""
+    if x <= -h:
+        return 0.0, 0.0, 0.0
+    if x >= h:
+        return x, 1.0, 0.0
+    if x <= 0.0:
+        a = x + h
+        return a ** 3 / (6.0 * h * h), a * a / (2.0 * h * h), a / (h * h)
+    b = h - x
+    return x + b ** 3 / (6.0 * h * h), 1.0 - b * b / (2.0 * h * h), b / (h * h)
 
-    ``p[offset:]`` = [ΔX_trans, n, X_1..X_n, R_1..R_n]: R_I = R_i within segment i, linear
+
+@nb.njit(cache=True)
+def target_radius(X, p, offset):
+    """Stepwise target-radius field R_I(X) and its first two X-derivatives from the packed
+    segment table.
+
+    ``p[offset:]`` = [ΔX_trans, h, n, X_1..X_n, R_1..R_n]: R_I = R_i within segment i, linear
     across a transition of width ΔX_trans centred at the midpoint between adjacent centres,
-    held at R_1 / R_n beyond the first / last transition.
+    held at R_1 / R_n beyond the first / last transition. As a sum of ramps,
+    R_I = R_1 + Σ_i (R_{i+1} − R_i)/ΔX_trans · (⟨X − a_i⟩ − ⟨X − b_i⟩) over the transitions
+    [a_i, b_i]; with the corner rounding h > 0 every ⟨·⟩ = max(·, 0) is replaced by its
+    convolution with a hat kernel of half-width h (``_ramp``), so the field is R_I convolved
+    with that kernel: C², unchanged farther than h from the transition ends.
     """
-    half = 0.5 * p[offset]
-    n = int(p[offset + 1])
-    c = offset + 2
+    w = p[offset]
+    h = p[offset + 1]
+    n = int(p[offset + 2])
+    c = offset + 3
+    r, r1, r2 = p[c + n], 0.0, 0.0
     for i in range(n - 1):
         mid = 0.5 * (p[c + i] + p[c + i + 1])
-        if X < mid - half:
-            return p[c + n + i], 0.0
-        if X <= mid + half:
-            slope = (p[c + n + i + 1] - p[c + n + i]) / (2.0 * half)
-            return p[c + n + i] + slope * (X - (mid - half)), slope
-    return p[c + 2 * n - 1], 0.0
+        slope = (p[c + n + i + 1] - p[c + n + i]) / w
+        a, a1, a2 = _ramp(X - (mid - 0.5 * w), h)
+        b, b1, b2 = _ramp(X - (mid + 0.5 * w), h)
+        r += slope * (a - b)
+        r1 += slope * (a1 - b1)
+        r2 += slope * (a2 - b2)
+    return r, r1, r2
 
 
 @nb.njit(cache=True)
@@ -105,14 +129,15 @@ def stepwise_radius(X, lam, p):
     """Stepwise compression: r_i = r0 + ŝ(X, λ) (R_I(X) − r0).
 
     ŝ is the normalized form of the paper's activation 1/(1 + exp(−k_t(λ − λ_shift)
-    − k_x(l_MC − X))).  p = [r0, α, β, q, ΔX_trans, n, X_i…, R_i…] with
-    α = k_t λ_shift − k_x l_MC, β = −k_t, q = k_x.  R_I'' = 0 between the transition ends,
-    where R_I has kinks (its second derivative there is a Dirac term, not represented).
+    − k_x(l_MC − X))).  p = [r0, α, β, q, ΔX_trans, h, n, X_i…, R_i…] with
+    α = k_t λ_shift − k_x l_MC, β = −k_t, q = k_x, h the corner rounding. Without rounding
+    R_I has kinks at the transition ends, where its second derivative (a Dirac term) is
+    taken as 0.
     """
     s, s1, s2 = normalized_activation(X, lam, p[1], p[2], p[3])
-    big_r, big_r1 = target_radius(X, p, 4)
+    big_r, big_r1, big_r2 = target_radius(X, p, 4)
     dr = big_r - p[0]
-    return p[0] + s * dr, s1 * dr + s * big_r1, s2 * dr + 2.0 * s1 * big_r1
+    return p[0] + s * dr, s1 * dr + s * big_r1, s2 * dr + 2.0 * s1 * big_r1 + s * big_r2
 
 
 NONE, UNIFORM, CRIMP_FRONT, STEPWISE = 0, 1, 2, 3
@@ -179,7 +204,10 @@ def _stepwise_params(spec, r0, length):
     k_x = float(spec.get("k_x", 20.0 / length))
     if k_t <= 0.0:
         raise ValueError("stepwise.k_t: must be > 0")
-    return [r0, k_t * lam_shift - k_x * length, -k_t, k_x, trans, len(centers),
+    rounding = float(spec.get("rounding", 0.0))
+    if not 0.0 <= rounding <= 0.5 * trans:
+        raise ValueError("stepwise.rounding: must be between 0 and transition / 2")
+    return [r0, k_t * lam_shift - k_x * length, -k_t, k_x, trans, rounding, len(centers),
             *centers, *radii]
 
 

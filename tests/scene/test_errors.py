@@ -198,6 +198,13 @@ CASES = [
     (("surfaces", "tube", "motion"), {"type": "stepwise", "transition": 3, "segments": [
         {"center": 1, "radius": 1}, {"center": 3, "radius": 2}]},
      "surfaces.tube.motion.transition", "smallest distance"),
+    (("surfaces", "tube", "motion"), {"type": "stepwise", "transition": 1, "rounding": 0.6,
+                                      "segments": [{"center": 1, "radius": 1},
+                                                   {"center": 3, "radius": 2}]},
+     "surfaces.tube.motion.rounding", "must be <= transition / 2 = 0.5 (got 0.6)"),
+    (("surfaces", "tube", "motion"), {"type": "stepwise", "transition": 1, "rounding": -0.1,
+                                      "segments": [{"center": 1, "radius": 1}]},
+     "surfaces.tube.motion.rounding", "must be >= 0"),
     (("couplings", 0, "between"), ["root", "nowhere"], "couplings[0].between[1]",
      "no node set named 'nowhere'"),
     (("couplings", 0, "between"), ["root"], "couplings[0].between", "two node set names"),

@@ -58,9 +58,12 @@ def test_stepwise_continuous_in_x_and_lambda():
         assert np.max(np.abs(np.diff(r))) <= lip_lam * (lam[10] - lam[0])
 
 
-def test_stepwise_derivatives_match_finite_differences():
-    m = stepwise(k_x=2.0)  # steep axial activation so dr/dX, d²r/dX² are far from zero
-    X = np.array([5.5, 5.7, 11.2, 12.0, 16.9, 28.4])   # inside transitions and plateaus
+@pytest.mark.parametrize("rounding", [0.0, 0.25])
+def test_stepwise_derivatives_match_finite_differences(rounding):
+    m = stepwise(k_x=2.0, rounding=rounding)  # steep axial activation: dr/dX, d²r/dX² ≠ 0
+    # inside transitions and plateaus; with rounding also inside the rounded corners
+    # (transition 1–2 spans 5.134–6.196 mm, 2–3 10.804–11.866 mm)
+    X = np.array([5.5, 5.7, 11.2, 12.0, 16.9, 28.4, 5.0, 5.3, 6.1, 6.4, 11.8])
     h = 1e-5
     for lam in (0.05, 0.3, 0.8):
         r, r1, r2 = m.radius(X, lam)
@@ -68,6 +71,37 @@ def test_stepwise_derivatives_match_finite_differences():
         rm, r1m, _ = m.radius(X - h, lam)
         np.testing.assert_allclose(r1, (rp - rm) / (2 * h), rtol=1e-7, atol=1e-9)
         np.testing.assert_allclose(r2, (r1p - r1m) / (2 * h), rtol=1e-6, atol=1e-8)
+
+
+def test_stepwise_rounding_is_the_paper_field_convolved_with_a_hat_kernel():
+    """At λ = 1 (ŝ = 1) the field is R_I; rounded, it is R_I ∗ K_h, K_h(y) = (h − |y|)/h²,
+    computed here by quadrature of the unrounded field: C², and equal to R_I farther than h
+    from the transition ends."""
+    from scipy.integrate import quad
+
+    h = 0.25
+    sharp, rounded = stepwise(), stepwise(rounding=h)
+    lo = 0.5 * (CENTERS[0] + CENTERS[1]) - 0.5 * 1.0625  # the front corner of transition 1–2
+    X = np.array([lo - 0.3, lo - 0.2, lo - 0.05, lo, lo + 0.1, lo + 0.24, lo + 0.7, lo + 1.0,
+                  lo + 1.0625, lo + 1.2, 12.5, 20.0])
+
+    def r_sharp(x):
+        return sharp.radius(np.array([x]), 1.0)[0][0]
+
+    def kinks(x):  # of the integrand: the kernel's peak and the corners of R_I
+        return [y for y in (0.0, x - lo, x - lo - 1.0625) if -h < y < h]
+
+    expect = [quad(lambda y: r_sharp(x - y) * (h - abs(y)) / h ** 2, -h, h, points=kinks(x),
+                   epsabs=1e-14, epsrel=1e-14, limit=200)[0] for x in X]
+    np.testing.assert_allclose(rounded.radius(X, 1.0)[0], expect, rtol=0, atol=1e-12)
+    far = np.array([lo - 0.3, lo + 0.5, 12.5, 20.0])
+    np.testing.assert_array_equal(np.abs(rounded.radius(far, 1.0)[0] - sharp.radius(far, 1.0)[0])
+                                  < 1e-14, True)
+    # C²: r'' at the ends of the rounded zone and at the corner is continuous
+    for x0 in (lo - h, lo, lo + h):
+        r2 = rounded.radius(np.array([x0 - 1e-9, x0 + 1e-9]), 1.0)[2]
+        assert abs(r2[1] - r2[0]) < 1e-6
+    assert rounded.radius(np.array([lo]), 1.0)[2][0] == pytest.approx(0.25 / 1.0625 / h)
 
 
 def test_stepwise_rejects_inconsistent_plateau():
