@@ -26,6 +26,8 @@ CASES = [
     ("tensile", "cases/tensile/tensile.yaml", "Tensile test"),
     ("crimping", "cases/crimping/crimping.yaml", "Radial crimping"),
     ("stepwise", "cases/stepwise/stepwise.yaml", "Stepwise compression, 2β = 137.6°"),
+    ("stepwise_wide_end", "cases/stepwise/stepwise_wide_end.yaml",
+     "Stepwise compression, 2β = 137.6°, held at its wide end"),
     ("stepwise_133.6", "cases/stepwise/stepwise_133.6.yaml", "Stepwise compression, 2β = 133.6°"),
     ("stepwise_141.6", "cases/stepwise/stepwise_141.6.yaml", "Stepwise compression, 2β = 141.6°"),
     ("tensile_coarse", "cases/tensile/tensile_coarse.yaml", "Tensile test, coarse (CI)"),
@@ -127,12 +129,13 @@ def key_numbers(results, out_root):
         rows.append(f"| crimping | pressure at d = {p['diameter_final']:.2f} mm | "
                     f"{p['pressure_final_mmHg']:.1f} mmHg | J&C "
                     f"{p['pressure_jedwab_clerc_final'] * 7500.62:.1f} mmHg |")
-    for name in ("stepwise_133.6", "stepwise", "stepwise_141.6", "stepwise_coarse"):
+    for name in ("stepwise_133.6", "stepwise", "stepwise_wide_end", "stepwise_141.6",
+                 "stepwise_coarse"):
         r = results.get(name)
         if r is None or "coverage" not in r["post"]:
             continue
         cov = r["post"]["coverage"]
-        ref = "≈ 27 %" if name == "stepwise" else "—"
+        ref = "≈ 27 %" if name in ("stepwise", "stepwise_wide_end") else "—"
         rows.append(f"| {name} | initial MCR | {cov['MCR_initial']:.1f} % | {ref} |")
         lam = r["run"].get("load_factor", 0.0)
         if lam < 1.0:  # the segments' MCR is the compressed state's: none before λ = 1
