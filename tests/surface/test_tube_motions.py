@@ -92,7 +92,7 @@ def test_stepwise_rounding_is_the_paper_field_convolved_with_a_hat_kernel():
         return [y for y in (0.0, x - lo, x - lo - 1.0625) if -h < y < h]
 
     expect = [quad(lambda y: r_sharp(x - y) * (h - abs(y)) / h ** 2, -h, h, points=kinks(x),
-                   epsabs=1e-14, epsrel=1e-14, limit=200)[0] for x in X]
+                   epsabs=1e-13, epsrel=1e-13, limit=200)[0] for x in X]
     np.testing.assert_allclose(rounded.radius(X, 1.0)[0], expect, rtol=0, atol=1e-12)
     far = np.array([lo - 0.3, lo + 0.5, 12.5, 20.0])
     np.testing.assert_array_equal(np.abs(rounded.radius(far, 1.0)[0] - sharp.radius(far, 1.0)[0])
