@@ -12,7 +12,9 @@
 # (motion.rounding 0.25 mm, docs/surface.md): with the paper's sharp corners this scene
 # stalled at λ = 0.136, the largest residual in the tube contact of a ring of nodes 0.02 mm
 # behind the back end of the 3–4 transition. Everything else: stepwise.yaml.
-# Status: not yet run to λ = 1 (docs/validation.md); it continues from its checkpoint with
+# Status: not yet run to λ = 1 (docs/validation.md): by λ = 0.128 the relaxation repeats no
+# longer converge even for 2 % less damping, and the tangent without the viscous term has
+# negative eigenvalues (non-axisymmetric modes); it continues from its checkpoint with
 # `fdpetsc run cases/stepwise/stepwise_wide_end.yaml --np 2 --restart`.
 title: stepwise compression (PED, braiding angle 137.6°, held at its wide end)
 braid:
