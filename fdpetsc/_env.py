@@ -39,7 +39,8 @@ def numba_cache_dir(package_dir=PACKAGE_DIR):
     """The kernels' cache of these sources: beside them if writable, else in the user's
     cache directory."""
     base = os.path.join(package_dir, "__pycache__")
-    if not os.access(package_dir, os.W_OK) or (os.path.isdir(base) and not os.access(base, os.W_OK)):
+    writable = os.access(base if os.path.isdir(base) else package_dir, os.W_OK)
+    if not writable:
         base = os.path.join(os.environ.get("XDG_CACHE_HOME", os.path.expanduser("~/.cache")),
                             "fdpetsc")
     return os.path.join(base, "numba", source_digest(package_dir))

@@ -46,7 +46,8 @@ def _plain(value):
         # A field added to the scene later, at its default, leaves the digest of the scenes
         # written before it unchanged, so their checkpoints still restart.
         return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value)
-                if not (f.metadata.get("compared_when_set") and getattr(value, f.name) == f.default)}
+                if not (f.metadata.get("compared_when_set")
+                        and getattr(value, f.name) == f.default)}
     if isinstance(value, Mapping):
         return {str(k): _plain(v) for k, v in value.items()}
     if isinstance(value, (list, tuple, np.ndarray)):
