@@ -138,6 +138,14 @@ def reference_run(study, entries):
     return [e.run for e in entries if e.key == last_key][-1]
 
 
+def validated_runs(study, root):
+    """``entries_and_runs`` with every run checked as ``fdpetsc run`` checks it before
+    solving and the quantity readable from it (VariantError otherwise); nothing written."""
+    entries, runs = entries_and_runs(study)
+    V.check_qois(runs, V.validate(runs, "run", root), [study.qoi], "run")
+    return entries, runs
+
+
 def command(path, out=None, ranks=None, petsc_args=()):
     """``fdpetsc study``: exit status 0 all runs converged, 1 some did not (the table says
     why; without the reference run nothing can be compared), 2 bad input (nothing run)."""
@@ -150,9 +158,7 @@ def command(path, out=None, ranks=None, petsc_args=()):
         except SceneError as exc:
             raise V.VariantError(f"{path}: {exc}") from None
         out = Path(out).resolve() if out else study.definition.out
-        entries, runs = entries_and_runs(study)
-        scenes = V.validate(runs, "run", out / RUNS)
-        V.check_qois(runs, scenes, [study.qoi], "run")
+        entries, runs = validated_runs(study, out / RUNS)
         V.write_variants(runs, out / RUNS, out / MANIFEST, "run", study.definition.path)
     except V.VariantError as exc:
         _error(exc)

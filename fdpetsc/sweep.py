@@ -115,6 +115,16 @@ def qoi_entry(q):
 # --------------------------------------------------------------------------- command
 
 
+def validated_points(sweep, root):
+    """The sweep's points and QoIs, every point checked as ``fdpetsc run`` checks it before
+    solving and every QoI readable from it (VariantError otherwise); nothing written."""
+    points = V.make_variants(sweep.definition, grid(sweep.parameters, sweep.zip), "point")
+    scenes = V.validate(points, "point", root)
+    qois = sweep.qois or default_qois(scenes[0])
+    V.check_qois(points, scenes, qois, "point")
+    return points, qois
+
+
 def expand(path, out=None):
     """Parse, expand and validate the sweep, then write OUT/points and OUT/sweep.json.
     Returns OUT (a Path). SceneError / VariantError for bad input, nothing written then."""
@@ -123,10 +133,7 @@ def expand(path, out=None):
     except SceneError as exc:
         raise V.VariantError(f"{path}: {exc}") from None
     out = Path(out).resolve() if out else sweep.definition.out
-    points = V.make_variants(sweep.definition, grid(sweep.parameters, sweep.zip), "point")
-    scenes = V.validate(points, "point", out / POINTS)
-    qois = sweep.qois or default_qois(scenes[0])
-    V.check_qois(points, scenes, qois, "point")
+    points, qois = validated_points(sweep, out / POINTS)
     V.write_variants(points, out / POINTS, out / MANIFEST, "point", sweep.definition.path)
     V.write_json(out / MANIFEST, {
         "kind": "sweep", "source": str(sweep.definition.path),

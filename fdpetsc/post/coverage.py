@@ -100,10 +100,8 @@ def write(out_dir, samples, edges, r_w, tube=None, surface=None):
         if plateaus:
             for p in summary["segments"]:
                 ax.hlines(p["MCR_final"], p["X_lo"], p["X_hi"], colors="k", lw=2)
-            motion = surface["motion"]
-            for p in plateaus[1:]:  # the transitions' middles
-                ax.axvline(p["X_lo"] - 0.5 * motion["transition"] - motion.get("rounding", 0.0),
-                           ls="--", color="gray", lw=0.8)
+            for a, b in zip(plateaus[:-1], plateaus[1:]):  # the transitions' middles
+                ax.axvline(0.5 * (a["center"] + b["center"]), ls="--", color="gray", lw=0.8)
             ax.plot([], [], "k-", lw=2, label="segment plateaus, last step")
         ax.set_xlabel("axial position X [mm]")
         ax.set_ylabel("metal coverage ratio MCR [%]")

@@ -8,7 +8,6 @@ import os
 import pytest
 
 from fdpetsc import study, sweep
-from fdpetsc import variants as V
 from fdpetsc.driver import prepare
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -38,17 +37,11 @@ def test_scene_passes_the_checks_before_solving(rel, tmp_path):
 
 @pytest.mark.parametrize("rel", SWEEPS)
 def test_sweep_file_variants_pass_the_checks(rel, tmp_path):
-    s = sweep.parse_sweep(os.path.join(ROOT, rel))
-    points = V.make_variants(s.definition, sweep.grid(s.parameters, s.zip), "point")
-    scenes = V.validate(points, "point", tmp_path)
-    V.check_qois(points, scenes, s.qois or sweep.default_qois(scenes[0]), "point")
+    points, _ = sweep.validated_points(sweep.parse_sweep(os.path.join(ROOT, rel)), tmp_path)
     assert len(points) > 1 and not os.listdir(tmp_path)
 
 
 @pytest.mark.parametrize("rel", STUDIES)
 def test_study_file_runs_pass_the_checks(rel, tmp_path):
-    st = study.parse_study(os.path.join(ROOT, rel))
-    _, runs = study.entries_and_runs(st)
-    scenes = V.validate(runs, "run", tmp_path)
-    V.check_qois(runs, scenes, [st.qoi], "run")
+    _, runs = study.validated_runs(study.parse_study(os.path.join(ROOT, rel)), tmp_path)
     assert len(runs) > 1 and not os.listdir(tmp_path)
