@@ -25,6 +25,14 @@ def mumps_lu(J):
     return ksp
 
 
+# The two insertions evaluate the same state twice, and each contact projection starts from
+# the last evaluation's point (contact/term.py): equal to the projections' round-off (a few
+# 1e-15 of ‖J‖∞), not bit for bit; solutions with them differ by that times the condition
+# number (a few 1e-12). A misplaced block, or a factorization blind to new values, is of
+# the order of 1.
+ROUNDOFF = 1e-13
+
+
 def compare(path):
     """Largest |J_direct − J_setvalues| / ‖J‖∞ of the raw and the constrained Jacobian, the
     number of blocks reaching another rank's rows, and the Jacobian's nnz."""
@@ -92,9 +100,9 @@ def scene_path(tmp_path_factory):
 def test_direct_insertion_equals_matsetvalues_on_one_rank(scene_path):
     r = compare(scene_path)
     assert r["direct"]
-    assert r["raw_jacobian"] < 1e-15 and r["jacobian"] < 1e-15, r
+    assert r["raw_jacobian"] < ROUNDOFF and r["jacobian"] < ROUNDOFF, r
     assert r["crossing_blocks"] == 0
-    assert r["nnz_grown"] > r["nnz"] and r["kept_factorization"] < 1e-12, r
+    assert r["nnz_grown"] > r["nnz"] and r["kept_factorization"] < 1e3 * ROUNDOFF, r
 
 
 def test_direct_insertion_equals_matsetvalues_on_two_ranks(scene_path):
@@ -102,8 +110,8 @@ def test_direct_insertion_equals_matsetvalues_on_two_ranks(scene_path):
     assert p.returncode == 0, p.stderr
     r = json.loads(p.stdout.strip().splitlines()[-1])
     assert r["direct"] and r["crossing_blocks"] > 0 and r["dirichlet_in_b"] > 0, r
-    assert r["raw_jacobian"] < 1e-15 and r["jacobian"] < 1e-15, r
-    assert r["nnz_grown"] > r["nnz"] and r["kept_factorization"] < 1e-12, r
+    assert r["raw_jacobian"] < ROUNDOFF and r["jacobian"] < ROUNDOFF, r
+    assert r["nnz_grown"] > r["nnz"] and r["kept_factorization"] < 1e3 * ROUNDOFF, r
 
 
 def test_a_block_outside_the_pattern_is_an_error(scene_path):

@@ -48,8 +48,8 @@ STATUS_INACTIVE = 1  # converged, owned, Φ' = Φ'' = 0 (ḡ > 0 for the linear 
 STATUS_OUTSIDE = 2  # CPP outside this pair's half-open parameter domain (a neighbour owns it)
 STATUS_DEGENERATE = 3  # (near) parallel tangents or d_bb = 0: no unique projection / normal
 STATUS_NOT_CONVERGED = 4  # no start point converged within MAX_ITER
-# Converged, not owned, within NEAR_REACH of the element; law values are computed. Internal:
-# ``pairs.evaluate_pairs`` makes it ACTIVE/INACTIVE (the pair holds the point) or OUTSIDE.
+# Converged, not owned, within NEAR_REACH of the element. Internal: ``pairs.evaluate_pairs``
+# reports it OUTSIDE with ``near`` set.
 STATUS_NEAR = 5
 
 
@@ -70,17 +70,17 @@ XI_BOUND = 3.0
 # the node makes a crossing exactly at a node (ξ = 1 ± round-off on one element, −1 ±
 # round-off on the next) belong to the element starting there, whatever the round-off.
 XI_NODE_TOL = 1e-9
-# How far past its element (in ξ, η) a pair may hold a converged CPP that no other pair on
-# the same two wires holds (``pairs.evaluate_pairs``). A pair's projection finds one
-# stationary point of the distance; where the wires of a crossing are bent around each
-# other one element pair can hold two (the full PED at a tube corner: minima 0.13 mm apart
-# on both wires, 2.54 and 2.65 µm gaps, at a 22° crossing). The one next to a node then
-# belongs to the neighbouring pair, which finds it just outside its element (η = 1.003) and,
-# without this reach, drops it: the point has no force and no stiffness, the next Newton
-# step drives the wires 2.9 µm into each other there, the pair regains it deep in the force
-# range, and Newton cycles. A quarter of the parameter range is 1/8 of the element length,
-# over which the cubic extrapolated beyond the node still follows the centerline closely.
-NEAR_REACH = 0.25
+# How far past its element (in ξ, η) a converged CPP is handed to the neighbouring
+# element(s) (``pairs.evaluate_element_pairs``): a pair's projection finds one stationary
+# point of the distance; where the wires of a crossing are bent around each other one
+# element pair can hold two (the full PED at a tube corner: minima 0.13 mm apart on both
+# wires, 2.54 and 2.65 µm gaps, at a 22° crossing). The one next to a node may then be
+# found only by the pair across the node, outside its element (η = 1.003 there, η = 1.25 at
+# λ = 0.147); dropped, it has no force and no stiffness, the next Newton step drives the
+# wires into each other there, and Newton cycles. The whole neighbouring element: the
+# point is only the start of the projection on the neighbour, whose converged minima are
+# genuine contact points wherever it started.
+NEAR_REACH = 1.0
 # Points of two pairs on the same two wires closer than this fraction of the element
 # length (on both wires) are the same contact point.
 SAME_POINT_TOL = 0.05
@@ -240,7 +240,7 @@ def _pair_state(xt1, l1, xt2, l2, R1, R2, n_prev, use_prev, law, params, xi0, et
             near = abs(xi) <= 1.0 + NEAR_REACH and abs(eta) <= 1.0 + NEAR_REACH
             status = STATUS_NEAR if near else STATUS_OUTSIDE
     phi, dphi, ddphi = 0.0, 0.0, 0.0
-    if status == STATUS_ACTIVE or status == STATUS_NEAR:
+    if status == STATUS_ACTIVE:
         phi, dphi, ddphi = penalty_law(law, params, g)
         if status == STATUS_ACTIVE and ddphi == 0.0 and dphi == 0.0:
             status = STATUS_INACTIVE

@@ -54,6 +54,7 @@ class PairResult(NamedTuple):
     point1, point2 (m,3) r1(ξ), r2(η)
     status (m,) int64    STATUS_* code
     iterations (m,)      Newton iterations summed over the start points tried
+    near (m,) bool       OUTSIDE, but converged within ``_kernels.NEAR_REACH`` of the domain
     """
 
     active: np.ndarray
@@ -71,37 +72,16 @@ class PairResult(NamedTuple):
     point2: np.ndarray
     status: np.ndarray
     iterations: np.ndarray
+    near: np.ndarray
 
 
 def _per_pair(value, m, dtype):
     return np.ascontiguousarray(np.broadcast_to(np.asarray(value, dtype=dtype), (m,)))
 
 
-def _past_end(xi, first, last):
-    """Parameters beyond a wire's end (no neighbouring element there)."""
-    m = xi.size
-    return (((xi < -1.0) & _per_pair(first, m, np.bool_))
-            | ((xi > 1.0) & _per_pair(last, m, np.bool_)))
-
-
-def _unheld(near, status, vec, wires, l_e):
-    """The pairs among ``near`` (converged CPPs just outside their elements) whose point no
-    owned pair and no earlier pair of ``near`` on the same two wires holds."""
-    w1, w2 = (_per_pair(w, status.size, np.int64) for w in wires)
-    key = w1 * (max(int(w1.max()), int(w2.max())) + 1) + w2
-    p1, p2 = vec[:, 6:9], vec[:, 9:12]
-    tol = _k.SAME_POINT_TOL * l_e
-    owned = np.flatnonzero((status == STATUS_ACTIVE) | (status == STATUS_INACTIVE))
-    owned = owned[np.argsort(key[owned], kind="stable")]
-    free = near[~_k.same_points(key, p1, p2, tol, near, owned, False)]
-    by_key = free[np.argsort(key[free], kind="stable")]
-    return free[~_k.same_points(key, p1, p2, tol, free, by_key, True)]
-
-
 def evaluate_pairs(xt1, l1, xt2, l2, R1, R2, eps=None, *, n_prev=None, has_prev=None,
                    use_history=False, xi0=None, eta0=None, closed1=False, closed2=False,
-                   law=LAW_LINEAR, params=None, min_angle=0.0, wires=None, first1=False,
-                   first2=False):
+                   law=LAW_LINEAR, params=None, min_angle=0.0):
     """Evaluate m beam-to-beam point-contact pairs.
 
     Parameters
@@ -119,14 +99,9 @@ def evaluate_pairs(xt1, l1, xt2, l2, R1, R2, eps=None, *, n_prev=None, has_prev=
     min_angle : radians. Point contact needs a unique closest point, which degrades as the
         centerlines turn parallel: a converged pair whose tangents at the closest points make
         an angle below ``min_angle`` is reported STATUS_DEGENERATE and contributes nothing.
-    wires : optional ((m,), (m,)) wire ids of the two elements. With them a pair also holds
-        a converged CPP up to ``_kernels.NEAR_REACH`` outside its elements when no other
-        pair on the same two wires holds that point (within ``SAME_POINT_TOL`` of the
-        element length on both wires; among such pairs the first holds it): the point a
-        neighbouring pair's projection missed because it found another minimum of the
-        distance (``_kernels.NEAR_REACH``), if a neighbouring element lies on that side:
-        ``first1``, ``first2`` ((m,) or scalar bool) mark the first element of its wire,
-        ``closed1``/``closed2`` the last. Without ``wires`` such a pair is OUTSIDE.
+        A converged CPP outside the pair's domain is OUTSIDE; ``near`` marks those within
+        ``_kernels.NEAR_REACH`` of it (``evaluate_element_pairs`` projects them again on
+        the neighbouring elements).
 
     Returns
     -------
@@ -169,14 +144,6 @@ def evaluate_pairs(xt1, l1, xt2, l2, R1, R2, eps=None, *, n_prev=None, has_prev=
         status[conv[parallel]] = STATUS_DEGENERATE
     near = status == _k.STATUS_NEAR
     status[near] = STATUS_OUTSIDE
-    past_end = _past_end(scal[:, 1], first1, closed1) | _past_end(scal[:, 2], first2, closed2)
-    claims = np.flatnonzero(near & ~past_end)
-    held = (_unheld(claims, status, vec, wires, np.minimum(l1, l2))
-            if claims.size and wires is not None else claims[:0])
-    near[held] = False
-    scal[np.ix_(np.flatnonzero(near), [3, 4, 8])] = 0.0  # no force where no pair holds it
-    status[held] = np.where((scal[held, 3] != 0.0) | (scal[held, 8] != 0.0),
-                            STATUS_ACTIVE, STATUS_INACTIVE)
     active = np.flatnonzero(status == STATUS_ACTIVE)
     res = np.empty((active.size, 24))
     tan = np.empty((active.size, 24, 24))
@@ -186,4 +153,129 @@ def evaluate_pairs(xt1, l1, xt2, l2, R1, R2, eps=None, *, n_prev=None, has_prev=
         xi=scal[:, 1].copy(), eta=scal[:, 2].copy(), normal=vec[:, 0:3].copy(),
         sign=scal[:, 5].copy(), normal_next=vec[:, 3:6].copy(), force=scal[:, 3].copy(),
         potential=scal[:, 4].copy(), point1=vec[:, 6:9].copy(), point2=vec[:, 9:12].copy(),
-        status=status, iterations=scal[:, 7].astype(np.int64))
+        status=status, iterations=scal[:, 7].astype(np.int64), near=near)
+
+
+class ElementPairs(NamedTuple):
+    """``evaluate_element_pairs``: the PairResult of the rows, the elements each row's point
+    lies on, and the CPP parameters on the row's own elements (its history start)."""
+
+    result: PairResult
+    geometry: np.ndarray  # (m, 2) elements of the point: the row's, or its neighbours'
+    own: np.ndarray  # (m, 2) (ξ, η) of the row's own projection
+
+
+def _side(xi, closed):
+    """+1 / −1 where ξ lies past the end / before the start of the element's domain, else 0
+    (the half-open ownership of ``_kernels.owns``)."""
+    past = np.where(closed, xi > 1.0 + _k.XI_NODE_TOL, xi >= 1.0 - _k.XI_NODE_TOL)
+    return np.where(past, 1, np.where(xi < -1.0 - _k.XI_NODE_TOL, -1, 0))
+
+
+def _with_rows(res, rows, other, take):
+    """``res`` with its rows ``rows`` replaced by the rows ``take`` of ``other``."""
+    fields = {}
+    for name in PairResult._fields:
+        if name in ("active", "residual", "tangent"):
+            continue
+        a = getattr(res, name).copy()
+        a[rows] = getattr(other, name)[take]
+        fields[name] = a
+    # rows replaced were OUTSIDE in res (not active); other's active ones among take join
+    pos = np.full(other.status.size, -1)
+    pos[take] = rows
+    mine = pos[other.active] >= 0
+    index = np.concatenate([res.active, pos[other.active[mine]]])
+    order = np.argsort(index, kind="stable")
+    return PairResult(active=index[order],
+                      residual=np.concatenate([res.residual, other.residual[mine]])[order],
+                      tangent=np.concatenate([res.tangent, other.tangent[mine]])[order],
+                      **fields)
+
+
+def evaluate_element_pairs(pairs, xt_of, l_e, radius, first, last, wire, *, n_prev=None,
+                           has_prev=None, start=None, use_history=False, law=LAW_LINEAR,
+                           params=None, min_angle=0.0):
+    """``evaluate_pairs`` for element pairs of wires, with the point a pair's projection finds
+    just outside its elements handed to the neighbouring elements.
+
+    One projection finds one stationary point of the distance, but where two wires are bent
+    around each other an element pair can hold two minima. A crossing next to a node then
+    belongs to the neighbouring pair, whose own projection may find the other minimum, while
+    this pair finds it outside its elements (``near``). Such a point is projected again on
+    the neighbouring elements (e ± 1 on the side it lies, on one wire or both), from the
+    point mapped into their parameters (ξ ∓ 2). The row then stands for that point on them
+    (``geometry``), with its own history normal, if the projection converges inside their
+    domain to a point that no row on the same two wires holds (an own point, or an earlier
+    handed one): within R1 + R2 (or ``SAME_POINT_TOL`` of the element length if that is larger) on both wires
+    is the same contact, the wires' cross-sections around the two points overlapping. The
+    full PED (λ = 0.149, a shallow crossing) had two minima 18 µm apart on both 15 µm
+    wires, gaps 2.92 and 2.93 µm, the second seen only through a handed row in every other
+    iteration: counted as two, Newton alternated between |R| = 4.2e-4 and 1.6e-3 N.
+    Every contact point is thus a
+    closest point of the wires' own cubics: extrapolating a cubic past its node instead
+    (the hold of earlier versions) is only C¹ with the next element, and in the full PED
+    (λ = 0.147) placed a held point 0.5 µm too shallow and 10 µm off the crossing, which was
+    then counted twice once the neighbour's projection found it; Newton cycled at every Δλ.
+
+    pairs : (m, 2) element ids, e1 < e2; the handed points look for their neighbours among
+        these rows only: a neighbouring pair not evaluated has no point in force range.
+    xt_of : callable, elements → (k, 12) centerlines.
+    l_e, radius, first, last, wire : per-element arrays (reference length, contact radius,
+        first / last element of its wire, wire id).
+    n_prev, has_prev, start : per-row history normal, whether it exists, and (m, 2) warm
+        start (NaN: none), as for ``evaluate_pairs``.
+    """
+    pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+    m = pairs.shape[0]
+    e1, e2 = pairs[:, 0], pairs[:, 1]
+    start = np.full((m, 2), np.nan) if start is None else np.asarray(start, float)
+    law_kw = dict(law=law, params=params, min_angle=min_angle, use_history=use_history)
+
+    def run(rows, g1, g2, xi0, eta0):
+        return evaluate_pairs(
+            xt_of(g1), l_e[g1], xt_of(g2), l_e[g2], radius[g1], radius[g2],
+            n_prev=None if n_prev is None else n_prev[rows],
+            has_prev=None if has_prev is None else has_prev[rows],
+            xi0=xi0, eta0=eta0, closed1=last[g1], closed2=last[g2], **law_kw)
+
+    all_rows = np.arange(m)
+    res = run(all_rows, e1, e2, start[:, 0], start[:, 1])
+    own = np.stack([res.xi, res.eta], axis=1)
+    geometry = pairs.copy()
+    s1, s2 = _side(res.xi, last[e1]), _side(res.eta, last[e2])
+    beyond = ((s1 > 0) & last[e1]) | ((s1 < 0) & first[e1]) | \
+             ((s2 > 0) & last[e2]) | ((s2 < 0) & first[e2])
+    rows = np.flatnonzero(res.near & ~beyond)
+    if not rows.size:
+        return ElementPairs(res, geometry, own)
+    g1, g2 = e1[rows] + s1[rows], e2[rows] + s2[rows]
+    n_el = int(max(pairs.max(), g2.max())) + 1
+    keys = e1 * n_el + e2
+    order = np.argsort(keys, kind="stable")
+    tkey = g1 * n_el + g2
+    pos = np.minimum(np.searchsorted(keys[order], tkey), m - 1)
+    found = keys[order][pos] == tkey
+    rows, g1, g2 = rows[found], g1[found], g2[found]
+    if not rows.size:
+        return ElementPairs(res, geometry, own)
+    handed = run(rows, g1, g2, res.xi[rows] - 2.0 * s1[rows], res.eta[rows] - 2.0 * s2[rows])
+    # Same contact: a point held on the same two wires (an own row's, or an earlier handed
+    # row's) within tol on both wires.
+    tol = np.maximum(_k.SAME_POINT_TOL * np.minimum(l_e[g1], l_e[g2]), radius[g1] + radius[g2])
+    w1, w2 = wire[e1], wire[e2]
+    wkey = w1 * (int(max(w1.max(), w2.max())) + 1) + w2
+    held = np.flatnonzero(np.isin(res.status, (STATUS_ACTIVE, STATUS_INACTIVE)))
+    fresh = np.flatnonzero(np.isin(handed.status, (STATUS_ACTIVE, STATUS_INACTIVE)))
+    key = np.concatenate([wkey, wkey[rows]])
+    p1 = np.concatenate([res.point1, handed.point1])
+    p2 = np.concatenate([res.point2, handed.point2])
+    tols = np.concatenate([np.zeros(m), tol])
+    held = held[np.argsort(key[held], kind="stable")]
+    fresh = fresh[~_k.same_points(key, p1, p2, tols, m + fresh, held, False)]
+    by_key = m + fresh[np.argsort(key[m + fresh], kind="stable")]
+    take = fresh[~_k.same_points(key, p1, p2, tols, m + fresh, by_key, True)]
+    if take.size:
+        res = _with_rows(res, rows[take], handed, take)
+        geometry[rows[take]] = np.stack([g1[take], g2[take]], axis=1)
+    return ElementPairs(res, geometry, own)

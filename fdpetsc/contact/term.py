@@ -33,6 +33,8 @@ History normal: n_prev of a pair is the ``normal_next`` of its last converged ev
 taken when the pair first becomes a candidate (at a converged state) and after every
 converged step; Newton iterations and rejected steps never change it. Pairs live with the
 rank owning e1, which never changes (wires do not migrate), so n_prev needs no exchange.
+The projections of a Newton iterate start from the pairs' points of the step's last
+evaluation (``_evaluate``), those of a step's first from the history's.
 """
 import numpy as np
 
@@ -78,6 +80,7 @@ class BeamToBeamContact:
         self.cl_dofs = lay.elem_dofs[:, CENTERLINE_DOFS]
         self.xt_ref = kin.reference_centerline(np.arange(lay.n_elements))
         self.pairs = np.zeros((0, 2), dtype=np.int64)  # candidates of this step (owned), by key
+        self._start = np.zeros((0, 2))  # each candidate's projection start (``_evaluate``)
         self._slack = np.zeros(0)  # ḡ_lb − g_act of each candidate at the search (−∞: unknown)
         self._xt_search = None  # centerlines of all elements at the search
         self._evaluated = self.pairs  # the pairs of the last evaluation (``_last``)
@@ -92,6 +95,7 @@ class BeamToBeamContact:
         self.hist_n = np.zeros((0, 3))
         self.hist_xi = np.zeros((0, 2))
         self._last = None
+        self._geometry = self._own = None  # of ``_last`` (``pairs.ElementPairs``)
         self.stats = {"candidate_pairs": 0, "active_pairs": 0, "degenerate_pairs": 0,
                       "not_converged_pairs": 0, "min_gap": None, "searches": 0, "re_solves": 0,
                       "pattern_pairs": 0, "pattern_growths": 0, "active_pairs_per_step": [],
@@ -118,9 +122,11 @@ class BeamToBeamContact:
         return found, gap, xt
 
     def _set_candidates(self, pairs, slack):
-        """The candidates (sorted by key) and their slacks ḡ_lb − g_act."""
+        """The candidates (sorted by key) and their slacks ḡ_lb − g_act; their projections
+        start from their history (the last converged step's points)."""
         order = np.argsort(self._key(pairs))
         self.pairs, self._slack = pairs[order], slack[order]
+        self._start = self._history(self.pairs)[2]
 
     def _key(self, p):
         return p[:, 0] * self.n_el + p[:, 1]
@@ -144,9 +150,10 @@ class BeamToBeamContact:
         once the ghosts of new pairs are imported)."""
         need = self.pairs[~np.isin(self._key(self.pairs), self.hist_key)]
         if need.size:
-            res = self._evaluate(view, need, 0.0, use_history=False)
-            ok = _keeps_history(res)
-            self._store_history(need[ok], res.normal_next[ok], res.xi[ok], res.eta[ok])
+            out = self._evaluate(view, need, 0.0, use_history=False)
+            ok = _keeps_history(out.result)
+            self._store_history(need[ok], out.result.normal_next[ok], out.own[ok, 0],
+                                out.own[ok, 1])
 
     def _store_history(self, p, n, xi, eta):
         keys = self._key(p)
@@ -202,18 +209,25 @@ class BeamToBeamContact:
                 np.where(has[:, None], self.hist_xi[pos], np.nan))
 
     def _evaluate(self, view, p, lam, use_history):
-        e1, e2 = p[:, 0], p[:, 1]
-        has, n_prev, start = self._history(p)
+        """``ElementPairs`` of the candidates p (``pairs.evaluate_element_pairs``).
+
+        Each projection starts from the pair's own point of its last evaluation in this
+        step (the step's first from the last converged step's): a braid released from its
+        drag moves its crossings by up to 0.8 of an element within one step (the full PED
+        at λ = 0.148), and a start that far off converged to a stationary point outside
+        the element while the crossing inside went unseen for an iteration."""
+        has, n_prev, _ = self._history(p)
+        rows = np.searchsorted(self._key(self.pairs), self._key(p))
         eps = self.s.penalty.at(lam)
         law, params = ((contact_pairs.LAW_LINEAR, [eps]) if self.s.law == "linear" else
                        (contact_pairs.LAW_LINEAR_QUADRATIC, [eps, self.s.regularization]))
-        return contact_pairs.evaluate_pairs(
-            self._xt(view, e1), self.l_e[e1], self._xt(view, e2), self.l_e[e2],
-            self.radius[e1], self.radius[e2], law=law, params=params, n_prev=n_prev,
-            has_prev=has, use_history=use_history, xi0=start[:, 0], eta0=start[:, 1],
-            closed1=self.closed[e1], closed2=self.closed[e2],
-            min_angle=np.radians(self.s.min_angle), wires=(self.wire[e1], self.wire[e2]),
-            first1=self.first[e1], first2=self.first[e2])
+        out = contact_pairs.evaluate_element_pairs(
+            p, lambda elements: self._xt(view, elements), self.l_e, self.radius, self.first,
+            self.closed, self.wire, n_prev=n_prev, has_prev=has, start=self._start[rows],
+            use_history=use_history, law=law, params=params,
+            min_angle=np.radians(self.s.min_angle))
+        self._start[rows] = out.own
+        return out
 
     def _within_reach(self, view, dview=None, limit=0.0):
         """The candidates that may have force at this state: those whose elements moved
@@ -241,9 +255,11 @@ class BeamToBeamContact:
         """Blocks of the active pairs among the candidates within reach (among all
         candidates with ``every_candidate``)."""
         pairs = self.pairs if every_candidate else self._within_reach(view)
-        res = self._evaluate(view, pairs, lam, self.s.history_normal)
+        out = self._evaluate(view, pairs, lam, self.s.history_normal)
+        res = out.result
         self._last, self._evaluated, self._lam = res, pairs, lam
-        act = pairs[res.active]
+        self._geometry, self._own = out.geometry, out.own
+        act = out.geometry[res.active]
         # Active outside the pattern: it grows now, the Assembler re-preallocates before K goes in.
         self._growths += self._extend_pattern(act)
         dofs = np.concatenate([self.cl_dofs[act[:, 0]], self.cl_dofs[act[:, 1]]], axis=1)
@@ -258,11 +274,12 @@ class BeamToBeamContact:
             return np.zeros(0), np.zeros(0)
         pairs = self._within_reach(view, dview, limit)
         if pairs.shape[0] == self._evaluated.shape[0]:
-            res = self._last
+            res, geometry = self._last, self._geometry
         else:
-            res = self._evaluate(view, pairs, self._lam, self.s.history_normal)
+            out = self._evaluate(view, pairs, self._lam, self.s.history_normal)
+            res, geometry = out.result, out.geometry
         ok = np.isin(res.status, _CONVERGED)
-        p = pairs[ok]
+        p = geometry[ok]
         e1, e2 = p[:, 0], p[:, 1]
         d1 = _hermite.points(dview.values(self.cl_dofs[e1]), self.l_e[e1], res.xi[ok])
         d2 = _hermite.points(dview.values(self.cl_dofs[e2]), self.l_e[e2], res.eta[ok])
@@ -275,8 +292,8 @@ class BeamToBeamContact:
         res = self._last
         penetrating, _ = self._degenerate_penetration(res)  # against the previous history
         kept = _keeps_history(res)
-        self._store_history(self._evaluated[kept], res.normal_next[kept], res.xi[kept],
-                            res.eta[kept])
+        self._store_history(self._evaluated[kept], res.normal_next[kept], self._own[kept, 0],
+                            self._own[kept, 1])
         ok = np.isin(res.status, _CONVERGED)
         counts = np.array([self.pairs.shape[0], res.active.size,
                            int(np.sum(res.status == contact_pairs.STATUS_DEGENERATE)),
@@ -358,7 +375,7 @@ class BeamToBeamContact:
                                                every_candidate=True))
         res = self._last
         ok = np.isin(res.status, _CONVERGED)
-        p = self._evaluated[ok]
+        p = self._geometry[ok]
         table = np.column_stack([p, res.xi[ok], res.eta[ok], res.gap[ok], res.force[ok],
                                  res.point1[ok], res.point2[ok]])
         tables = self.mpi.gather(table)
@@ -385,11 +402,11 @@ class BeamToBeamContact:
         def owned(p):
             return p[np.isin(p[:, 0], self.owned)]
 
-        pairs = owned(state["pairs"])
-        self._set_candidates(pairs, np.full(pairs.shape[0], -np.inf))  # evaluated until a search
-        self.pattern_pairs = owned(state["pattern_pairs"])
         key = state["hist_key"]
         mine = np.nonzero(np.isin(key // self.n_el, self.owned))[0]
         mine = mine[np.argsort(key[mine])]
         self.hist_key, self.hist_n, self.hist_xi = key[mine], state["hist_n"][mine], state["hist_xi"][mine]
+        pairs = owned(state["pairs"])
+        self._set_candidates(pairs, np.full(pairs.shape[0], -np.inf))  # evaluated until a search
+        self.pattern_pairs = owned(state["pattern_pairs"])
         self.stats = dict(state["stats"])

@@ -8,6 +8,7 @@ from fdpetsc.contact.pairs import (
     STATUS_DEGENERATE,
     STATUS_INACTIVE,
     STATUS_OUTSIDE,
+    evaluate_element_pairs,
     evaluate_pairs,
 )
 
@@ -144,10 +145,8 @@ def test_right_angle_crossing_force_is_eps_delta():
     assert out.active.size == 0 and out.residual.shape == (0, 24)
 
 
-# The last two put the stationary point just outside an element: held there (``wires``).
 FD_CASES = [(0, 0.1, -0.3, False), (1, 0.95, 0.2, False), (2, -0.95, 0.95, False),
-            (3, 0.4, -0.95, True), (4, -0.95, 0.6, True), (5, 0.3, 0.5, True),
-            (6, 1.12, 0.3, False), (9, -0.3, -1.12, True)]
+            (3, 0.4, -0.95, True), (4, -0.95, 0.6, True), (5, 0.3, 0.5, True)]
 
 
 @pytest.mark.parametrize("seed,xi_s,eta_s,flip", FD_CASES)
@@ -160,8 +159,7 @@ def test_residual_and_tangent_by_finite_differences(seed, xi_s, eta_s, flip):
     n_prev = -n if flip else n
     # warm start at the constructed stationary point: curved pairs may have another one
     base = evaluate_pairs(xt1[None], l_e, xt2[None], l_e, R, R, eps=eps,
-                          n_prev=n_prev[None], use_history=True, xi0=[xi_s], eta0=[eta_s],
-                          wires=(0, 1))
+                          n_prev=n_prev[None], use_history=True, xi0=[xi_s], eta0=[eta_s])
     assert base.status[0] == STATUS_ACTIVE
     assert base.sign[0] == (-1.0 if flip else 1.0)
     assert abs(base.xi[0] - xi_s) < 1e-9 and abs(base.eta[0] - eta_s) < 1e-9
@@ -172,8 +170,7 @@ def test_residual_and_tangent_by_finite_differences(seed, xi_s, eta_s, flip):
         Q[2 * i + 1, i] -= h
     pert = evaluate_pairs(Q[:, :12], l_e, Q[:, 12:], l_e, R, R, eps=eps,
                           n_prev=np.repeat(n_prev[None], 48, axis=0), use_history=True,
-                          xi0=np.full(48, base.xi[0]), eta0=np.full(48, base.eta[0]),
-                          wires=(np.arange(48), np.arange(48, 96)))  # 48 separate braids
+                          xi0=np.full(48, base.xi[0]), eta0=np.full(48, base.eta[0]))
     assert (pert.status == STATUS_ACTIVE).all()
     grad_fd = (pert.potential[0::2] - pert.potential[1::2]) / (2 * h)
     res = base.residual[0]
@@ -275,39 +272,106 @@ def _straight_wire_and_crosser(past_node):
     return ea, eb, np.concatenate([centre - u, u, centre + u, u])
 
 
-def test_point_a_neighbour_missed_is_held_just_past_the_element():
-    """A converged CPP just past an element's end node belongs to the next element; a pair
-    holds it there only when no pair on the same two wires does (``wires``): once, with the
-    force of the owner, not past NEAR_REACH and not past a wire's end."""
-    l_e, R = 2.0, 0.2
+def _handing(*xts):
+    """Keyword arguments of ``evaluate_element_pairs`` for elements ``xts``: a wire of two
+    elements (0, 1), then single-element wires; l_e = 2, R = 0.2, linear law ε_p = 1."""
+    xt = np.array(xts)
+    n = len(xt)
+    first, last = np.ones(n, bool), np.ones(n, bool)
+    first[1] = last[0] = False
+    return dict(xt_of=lambda e: xt[e], l_e=np.full(n, 2.0), radius=np.full(n, 0.2),
+                first=first, last=last, wire=np.array([0] + list(range(n - 1))),
+                params=[1.0])
+
+
+def test_point_just_past_an_element_is_handed_to_the_neighbour():
+    """A converged CPP just past an element's end node belongs to the next element: the pair
+    across the node finds it outside (``near``) and hands it to its neighbour, where it is
+    counted once (by the neighbour's own row when that found it too); never past a wire's
+    end, and not without the neighbouring pair among the rows."""
     ea, eb, xc = _straight_wire_and_crosser(0.1)  # ξ = 1.1 on e, −0.9 on e+1
+    alone = evaluate_pairs(ea[None], 2.0, xc[None], 2.0, 0.2, 0.2, eps=1.0)
+    assert alone.status[0] == STATUS_OUTSIDE and alone.near[0]
+    assert alone.xi[0] == pytest.approx(1.1) and alone.force[0] == 0.0
+    both = evaluate_element_pairs([[0, 2], [1, 2]], **_handing(ea, eb, xc))
+    assert list(both.result.status) == [STATUS_OUTSIDE, STATUS_ACTIVE]  # e+1's own point
+    assert both.geometry.tolist() == [[0, 2], [1, 2]]
+    assert both.own[0, 0] == pytest.approx(1.1)  # the history start stays the row's own
+    lone = evaluate_element_pairs([[0, 2]], **_handing(ea, eb, xc))  # e+1 not a row
+    assert lone.result.status[0] == STATUS_OUTSIDE and lone.result.active.size == 0
+    ea, eb, xc = _straight_wire_and_crosser(2.1)  # ξ = 1.1 on e+1, past the wire's end
+    end = evaluate_element_pairs([[0, 2], [1, 2]], **_handing(ea, eb, xc))
+    assert end.result.active.size == 0
+    ea, eb, xc = _straight_wire_and_crosser(-0.1)  # ξ = −1.1 on e+1: handed back to e
+    back = evaluate_element_pairs([[0, 2], [1, 2]], **_handing(ea, eb, xc))
+    assert list(back.result.status) == [STATUS_ACTIVE, STATUS_OUTSIDE]
 
-    def pairs(wire_elems, **kw):
-        n = len(wire_elems)
-        return evaluate_pairs(np.array(wire_elems), l_e, np.repeat(xc[None], n, axis=0), l_e,
-                              R, R, eps=1.0, **kw)
 
-    both = pairs([ea, eb], wires=(0, 1))
-    assert list(both.status) == [STATUS_OUTSIDE, STATUS_ACTIVE]
-    assert both.force[0] == 0.0 and both.potential[0] == 0.0 and both.force[1] > 0.0
-    alone = pairs([ea], wires=(0, 1))
-    assert alone.status[0] == STATUS_ACTIVE and alone.xi[0] == pytest.approx(1.1)
-    # a straight wire's cubic extrapolates exactly: the owner's gap and force on the crosser
-    assert alone.gap[0] == pytest.approx(both.gap[1], abs=1e-12)
-    np.testing.assert_allclose(alone.residual[0, 12:], both.residual[0, 12:], atol=1e-12)
-    assert pairs([ea]).status[0] == STATUS_OUTSIDE  # without wires: the strict domains
-    twice = pairs([ea, ea], wires=(0, 1))
-    assert list(twice.status) == [STATUS_ACTIVE, STATUS_OUTSIDE]
-    other_wire = pairs([ea, ea], wires=([0, 2], 1))  # different wires: different points
-    assert list(other_wire.status) == [STATUS_ACTIVE, STATUS_ACTIVE]
-    ea, eb, xc = _straight_wire_and_crosser(0.3)  # ξ = 1.3 > 1 + NEAR_REACH
-    assert pairs([ea], wires=(0, 1)).status[0] == STATUS_OUTSIDE
-    ea, eb, xc = _straight_wire_and_crosser(-0.1)  # ξ = −1.1 on e+1: before its start
-    assert pairs([eb], wires=(0, 1)).status[0] == STATUS_ACTIVE
-    assert pairs([eb], wires=(0, 1), first1=True).status[0] == STATUS_OUTSIDE
-    ea, eb, xc = _straight_wire_and_crosser(2.1)  # ξ = 1.1 on e+1: past its end
-    assert pairs([eb], wires=(0, 1)).status[0] == STATUS_ACTIVE
-    assert pairs([eb], wires=(0, 1), closed1=True).status[0] == STATUS_OUTSIDE
+def _double_well_crosser():
+    """A straight wire along x (elements [−2, 0], [0, 2]) and a crosser r(η) = (0.5 + η, η,
+    0.39 − 2η²) arched over it: the distance has two minima, at η = ±0.2646 (d = 0.364,
+    ḡ = −0.036), both over the second element (x = 0.235 and 0.765), a saddle between."""
+    t = np.array([1.0, 0, 0])
+    ea = np.concatenate([[-2.0, 0, 0], t, [0.0, 0, 0], t])
+    eb = np.concatenate([[0.0, 0, 0], t, [2.0, 0, 0], t])
+    r = lambda s: np.array([0.5 + s, s, 0.39 - 2 * s * s])  # noqa: E731
+    dr = lambda s: np.array([1.0, 1.0, -4 * s])  # noqa: E731  (l_e / 2 = 1)
+    xc = np.concatenate([r(-1.0), dr(-1.0), r(1.0), dr(1.0)])
+    return ea, eb, xc
+
+
+def test_second_minimum_across_a_node_is_handed_to_the_neighbour():
+    """Two minima on one element pair: its own projection holds one, the pair across the
+    node finds the other outside its element. Handed over, the neighbour's cubic gives it
+    (gap, residual of a direct projection there) and both count; handed the minimum the
+    neighbour holds already, or one within R1 + R2 of it on both wires, it counts once."""
+    ea, eb, xc = _double_well_crosser()
+    s = np.sqrt(0.56 / 8)
+    minima = [evaluate_pairs(eb[None], 2.0, xc[None], 2.0, 0.2, 0.2, eps=1.0,
+                             xi0=[0.5 + sg * s - 1.0], eta0=[sg * s]) for sg in (-1, 1)]
+    for m in minima:
+        assert m.status[0] == STATUS_ACTIVE
+        assert m.gap[0] == pytest.approx(np.sqrt(0.56 / 8 + 0.25**2) - 0.4, abs=1e-9)
+    kw = _handing(ea, eb, xc)
+    # row 0 (e) converges to the minimum at η = +s, outside e; row 1 (e+1) holds −s
+    start = np.array([[1.5 + s, s], [-0.5 - s, -s]])
+    two = evaluate_element_pairs([[0, 2], [1, 2]], start=start, **kw)
+    assert list(two.result.status) == [STATUS_ACTIVE, STATUS_ACTIVE]
+    assert two.geometry.tolist() == [[1, 2], [1, 2]]
+    assert two.result.eta[0] == pytest.approx(s) and two.result.eta[1] == pytest.approx(-s)
+    assert two.own[0, 0] == pytest.approx(1.5 + s)
+    np.testing.assert_allclose(two.result.residual, [minima[1].residual[0],
+                                                     minima[0].residual[0]], atol=1e-12)
+    # both rows at the minimum −s: one point
+    one = evaluate_element_pairs([[0, 2], [1, 2]], start=np.array([[1.5 - s, -s], start[1]]),
+                                 **kw)
+    assert list(one.result.status) == [STATUS_OUTSIDE, STATUS_ACTIVE]
+    # the minima 0.53 apart on the wire, 0.75 on the crosser: with R = 0.4 (R1 + R2 = 0.8)
+    # the wires' cross-sections around them overlap, one contact
+    kw["radius"] = np.full(3, 0.4)
+    thick = evaluate_element_pairs([[0, 2], [1, 2]], start=start, **kw)
+    assert list(thick.result.status) == [STATUS_OUTSIDE, STATUS_ACTIVE]
+
+
+def test_crossing_past_a_bent_node_is_the_neighbours_own():
+    """Past a node the cubic extrapolates C¹, not C²: where the next element bends, the
+    extrapolated crossing lies 0.135 (> SAME_POINT_TOL l_e = 0.1) off the true one. Handed
+    over, the row's projection lands on the neighbour's own point: counted once, with the
+    neighbour's gap (the PED at λ = 0.147: held extrapolated, counted twice)."""
+    t = np.array([1.0, 0, 0])
+    ea = np.concatenate([[-2.0, 0, 0], t, [0.0, 0, 0], t])
+    tb = np.array([1.0, 1.4, 0]) / np.hypot(1.0, 1.4)
+    eb = np.concatenate([[0.0, 0, 0], t, [2.0, 1.4, 0], tb])  # bends away from ea's line
+    u = np.array([np.cos(np.radians(30)), np.sin(np.radians(30)), 0])
+    centre = np.array([0.24, 0, 0.39])
+    xc = np.concatenate([centre - u, u, centre + u, u])
+    exact = evaluate_pairs(eb[None], 2.0, xc[None], 2.0, 0.2, 0.2, eps=1.0)
+    extrapolated = evaluate_pairs(ea[None], 2.0, xc[None], 2.0, 0.2, 0.2, eps=1.0)
+    assert exact.status[0] == STATUS_ACTIVE and extrapolated.near[0]
+    assert np.linalg.norm(extrapolated.point2[0] - exact.point2[0]) > 0.1
+    out = evaluate_element_pairs([[0, 2], [1, 2]], **_handing(ea, eb, xc))
+    assert list(out.result.status) == [STATUS_OUTSIDE, STATUS_ACTIVE]
+    assert out.result.gap[1] == pytest.approx(exact.gap[0], abs=1e-12)
 
 
 def test_last_element_of_wire_is_closed():

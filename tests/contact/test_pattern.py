@@ -188,7 +188,7 @@ def test_iterates_skip_only_candidates_out_of_force_range(tmp_path):
     than their slack (gap bound − g_act): at random states of
     the small braid, from unmoved to moved far beyond the margin, the active pairs and their
     residuals and tangents are exactly those of evaluating every candidate, also where a pair
-    outside the pattern is active and other candidates are skipped."""
+    outside the pattern is active and other candidates are skipped (to round-off)."""
     from fdpetsc.driver import prepare
 
     _, model, problem, _, _ = prepare(write_scene(tmp_path, small_braid(tmp_path / "out")))
@@ -217,10 +217,42 @@ def test_iterates_skip_only_candidates_out_of_force_range(tmp_path):
         outside.append(int((~np.isin(active[:, 0] * term.n_el + active[:, 1],
                                      pattern[:, 0] * term.n_el + pattern[:, 1])).sum()))
         assert np.array_equal(within.dofs, every.dofs) and within.dofs.shape[0] > 0
-        assert np.array_equal(within.r, every.r) and np.array_equal(within.K, every.K)
+        # the same points; the projections started from different points (each evaluation
+        # starts from the last one's), so equal to the round-off of the projection
+        np.testing.assert_allclose(within.r, every.r, rtol=0, atol=1e-12 * np.abs(every.r).max())
+        np.testing.assert_allclose(within.K, every.K, rtol=0, atol=1e-12 * np.abs(every.K).max())
         term.pattern_pairs = pattern  # undo the pattern's growth
     # Unmoved: the candidates whose gap bound is already in the force range (slack ≤ 0),
     # fewer than the pattern's; then more the further the wires moved.
     assert counts[0] == int((term._slack <= 0).sum()) < n_pattern
     assert counts[0] < counts[1] < counts[2] < counts[3] < n_all == counts[4]
     assert counts[5] < n_all and outside[5] >= 1
+
+
+def test_projections_start_from_the_last_evaluation_of_the_step(tmp_path):
+    """Within a step each pair's projection starts from its own point of the last
+    evaluation; a step (and its retry) starts from the history, the last converged step's
+    points, so rejected iterates leave nothing behind."""
+    from fdpetsc.driver import prepare
+
+    _, model, problem, _, _ = prepare(write_scene(tmp_path, small_braid(tmp_path / "out")))
+    asm, term = problem.assembler, problem.terms[-1]
+    view = asm.view(asm.U)
+    term.begin_step(view, 1.0)
+    term.init_history(view)
+    history = term._history(term.pairs)[2]  # NaN: no converged point yet (chord start)
+    assert np.isfinite(history).any()
+    np.testing.assert_array_equal(term._start[np.isfinite(history)],
+                                  history[np.isfinite(history)])
+    arr = np.zeros(asm.U.getLocalSize())
+    pos = model.kinematics.pos_dofs.ravel()
+    arr[pos] = 0.02 * np.random.default_rng(5).standard_normal(pos.size)
+    U = asm.U.duplicate()
+    U.setArray(arr)
+    term.evaluate(asm.view(U), 1.0, False, every_candidate=True)
+    moved = term._start.copy()
+    assert not np.allclose(moved, history, equal_nan=True)
+    term.evaluate(asm.view(U), 1.0, False, every_candidate=True)
+    np.testing.assert_allclose(term._start, moved, atol=1e-9)  # started there, stayed there
+    term.begin_step(view, 1.0)
+    np.testing.assert_array_equal(term._start, history)  # NaN where NaN

@@ -2,7 +2,7 @@
 import numpy as np
 
 from fdpetsc.beam._hermite import evaluate
-from fdpetsc.contact.pairs import STATUS_ACTIVE, STATUS_INACTIVE, evaluate_pairs
+from fdpetsc.contact.pairs import STATUS_ACTIVE, STATUS_INACTIVE, evaluate_element_pairs
 from fdpetsc.contact.search import (
     candidate_pairs_from_boxes,
     element_boxes,
@@ -117,10 +117,9 @@ def test_braid_candidates_contain_every_analytic_crossing():
     assert (family[pairs[:, 0]] * family[pairs[:, 1]] < 0).all()
     assert (np.diff(pairs[:, 0] * len(xt) + pairs[:, 1]) > 0).all()
     # the narrow phase on the candidates claims every crossing exactly once
-    a, b = pairs[:, 0], pairs[:, 1]
     last = last_in_wire(wire)
-    out = evaluate_pairs(xt[a], l_e[a], xt[b], l_e[b], R_wire, R_wire, eps=1.0,
-                         closed1=last[a], closed2=last[b])
+    out = evaluate_element_pairs(pairs, lambda e: xt[e], l_e, np.full(len(xt), R_wire),
+                                 np.roll(last, 1), last, wire, params=[1.0]).result
     owned = np.isin(out.status, (STATUS_ACTIVE, STATUS_INACTIVE))
     assert owned.sum() == len(crossings)
     z_found = np.sort(out.point1[owned, 2])
