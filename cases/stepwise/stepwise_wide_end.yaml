@@ -12,9 +12,16 @@
 # (motion.rounding 0.25 mm, docs/surface.md): with the paper's sharp corners this scene
 # stalled at λ = 0.136, the largest residual in the tube contact of a ring of nodes 0.02 mm
 # behind the back end of the 3–4 transition. Everything else: stepwise.yaml.
-# Status: not yet run to λ = 1 (docs/validation.md): by λ = 0.128 the relaxation repeats no
-# longer converge even for 2 % less damping, and the tangent without the viscous term has
-# negative eigenvalues (non-axisymmetric modes); it continues from its checkpoint with
+# Relaxed only at λ = 1 (stabilization.relax: final): by λ = 0.128 the relaxation repeats
+# after every step no longer converged even for 2 % less damping (the tangent without the
+# viscous term had negative eigenvalues, non-axisymmetric modes), so the intermediate states
+# keep the drag of their own step (1–3e-2 N); easy_iterations 20 lets Δλ grow again after
+# the 13–25-iteration steps this takes.
+# Status: not yet run to λ = 1 (docs/validation.md): at λ = 0.1497 (step 49) every increment
+# cycles with |R| ≈ 1e-4–1e-3 N at a 21° crossing next to a node, where the distance of the
+# two wires has two minima 9 µm apart, 15 nm apart in gap, each existing in every other
+# Newton iterate (point contact is ill-posed there; line contact would be the remedy). It
+# continues from its checkpoint with
 # `fdpetsc run cases/stepwise/stepwise_wide_end.yaml --np 2 --restart`.
 title: stepwise compression (PED, braiding angle 137.6°, held at its wide end)
 braid:
@@ -62,12 +69,12 @@ solver:
   steps: 200
   max_step: 0.01
   max_iterations: 30
-  easy_iterations: 10
+  easy_iterations: 20
   max_increment: 0.05
   max_gap_change: 0.003
   max_range_entry: 0.1
   line_search: basic
-  stabilization: {damping: 0.1, relaxation_tolerance: 0.05}
+  stabilization: {damping: 0.1, relax: final}
 output:
   dir: ../../out/stepwise_wide_end
   every: 5
