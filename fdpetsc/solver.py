@@ -270,7 +270,7 @@ class LoadStepper:
             return R.DIVERGED_DTOL  # Newton is running away: cut now, not after max_iterations
         if fnorm <= max(self.s.atol, self.residual_floor):
             return R.CONVERGED_FNORM_ABS
-        if it > 0 and fnorm <= self.s.rtol * self.assembler.force_scale:
+        if it > 0 and fnorm <= self._rtol() * self.assembler.force_scale:
             return R.CONVERGED_FNORM_RELATIVE
         if it >= self.s.max_iterations:
             return R.DIVERGED_MAX_IT
@@ -403,9 +403,16 @@ class LoadStepper:
             attempt.inadmissible = self.problem.inadmissible()
         return attempt
 
+    def _rtol(self):
+        """The relative tolerance of the increment being solved: ``path_rtol`` before λ = 1
+        if set, else ``rtol``."""
+        if self.s.path_rtol is not None and self._lam_target < 1.0:
+            return self.s.path_rtol
+        return self.s.rtol
+
     def _tolerance(self):
         """The convergence test's bound on |R| at the last residual evaluated."""
-        return max(self.s.atol, self.residual_floor, self.s.rtol * self.assembler.force_scale)
+        return max(self.s.atol, self.residual_floor, self._rtol() * self.assembler.force_scale)
 
     def _drag_tolerance(self, target):
         """The stabilization force a relaxed state may keep: the convergence test's bound, or

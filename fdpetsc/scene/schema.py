@@ -470,6 +470,8 @@ class Solver:
     # Depth into the force range a point outside it may enter per iteration, fraction of it
     max_range_entry: Optional[float] = None
     stabilization: Optional[Stabilization] = None  # None: no viscous stabilization
+    # rtol of the steps before λ = 1 (None: rtol)
+    path_rtol: Optional[float] = field(default=None, metadata={"compared_when_set": True})
 
 
 @_frozen
@@ -1038,7 +1040,7 @@ def _parse_solver(v, p):
     keys(v, p, ("steps", "min_step", "max_step", "cut_factor", "max_cuts", "grow_factor",
                 "easy_iterations", "max_iterations", "rtol", "atol", "stol", "line_search",
                 "max_increment", "max_gap_change", "max_range_entry", "stabilization",
-                "petsc_options"))
+                "petsc_options", "path_rtol"))
 
     def g(k):
         return _opt(v, k, D + k)
@@ -1054,6 +1056,13 @@ def _parse_solver(v, p):
     if not max_step >= 1.0 / steps:
         raise SceneError(join(p, "max_step"), f"must be >= the initial step 1/steps = "
                                               f"{1.0 / steps!r} (got {max_step!r})")
+    rtol = number(g("rtol"), join(p, "rtol"), ge=0, lt=1)
+    path_rtol = None
+    if "path_rtol" in v:
+        path_rtol = number(v["path_rtol"], join(p, "path_rtol"), gt=0, lt=1)
+        if path_rtol < rtol:
+            raise SceneError(join(p, "path_rtol"), f"must be >= rtol = {rtol!r} (got "
+                                                   f"{path_rtol!r})")
     opts = dict(_d(D + "petsc_options"))
     op = join(p, "petsc_options")
     for k, x in mapping(v.get("petsc_options", {}), op).items():
@@ -1076,7 +1085,7 @@ def _parse_solver(v, p):
         grow_factor=number(g("grow_factor"), join(p, "grow_factor"), ge=1),
         easy_iterations=integer(g("easy_iterations"), join(p, "easy_iterations"), ge=0),
         max_iterations=integer(g("max_iterations"), join(p, "max_iterations"), ge=1),
-        rtol=number(g("rtol"), join(p, "rtol"), ge=0, lt=1),
+        rtol=rtol, path_rtol=path_rtol,
         atol=number(g("atol"), join(p, "atol"), ge=0),
         stol=number(g("stol"), join(p, "stol"), ge=0, lt=1),
         line_search=choice(g("line_search"), join(p, "line_search"), ("bt", "basic", "l2", "cp")),

@@ -223,6 +223,8 @@ CASES = [
     (("solver", "max_step"), 0.05, "solver.max_step", "initial step"),
     (("solver", "line_search"), "cubic", "solver.line_search", "must be one of bt, basic"),
     (("solver", "rtol"), -1, "solver.rtol", "must be >= 0"),
+    (("solver", "path_rtol"), 1e-9, "solver.path_rtol", "must be >= rtol = 1e-08"),
+    (("solver", "path_rtol"), 1.0, "solver.path_rtol", "must be < 1"),
     (("solver", "petsc_options"), {"ksp type": "gmres"}, "solver.petsc_options.ksp type",
      "not a PETSc option name"),
     (("solver", "petsc_options"), {"ksp_type": ["gmres"]}, "solver.petsc_options.ksp_type",
