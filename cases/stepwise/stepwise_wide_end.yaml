@@ -22,7 +22,9 @@
 # apart, 15 nm apart in gap, each existing in every other Newton iterate (point contact is
 # ill-posed there; line contact would be the remedy); the steps before λ = 1 now converge
 # to 1e-2 of the force scale (≈ 2e-3 N, below the drag they keep), the last to rtol.
-# Status: not yet run to λ = 1 (docs/validation.md); it continues from its checkpoint with
+# Status: not yet run to λ = 1 (docs/validation.md): at λ = 0.2349 (step 84) every increment
+# fails with |R| ≈ 0.027 N in the wire–wire contact at s = 14.5–14.7 mm; it continues from
+# its checkpoint with
 # `fdpetsc run cases/stepwise/stepwise_wide_end.yaml --np 2 --restart`.
 title: stepwise compression (PED, braiding angle 137.6°, held at its wide end)
 braid:
