@@ -82,7 +82,8 @@ XI_NODE_TOL = 1e-9
 # genuine contact points wherever it started.
 NEAR_REACH = 1.0
 # Points of two pairs on the same two wires closer than this fraction of the element
-# length (on both wires) are the same contact point.
+# length on both wires are the same point (``pairs.evaluate_element_pairs``, which also
+# takes points within R1 + R2 for one contact).
 SAME_POINT_TOL = 0.05
 # d_bb below this fraction of the element lengths: the normal is undefined (centerlines
 # intersect), treated as degenerate.

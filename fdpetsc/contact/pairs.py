@@ -207,16 +207,18 @@ def evaluate_element_pairs(pairs, xt_of, l_e, radius, first, last, wire, *, n_pr
     point mapped into their parameters (ξ ∓ 2). The row then stands for that point on them
     (``geometry``), with its own history normal, if the projection converges inside their
     domain to a point that no row on the same two wires holds (an own point, or an earlier
-    handed one): within R1 + R2 (or ``SAME_POINT_TOL`` of the element length if that is larger) on both wires
-    is the same contact, the wires' cross-sections around the two points overlapping. The
-    full PED (λ = 0.149, a shallow crossing) had two minima 18 µm apart on both 15 µm
-    wires, gaps 2.92 and 2.93 µm, the second seen only through a handed row in every other
-    iteration: counted as two, Newton alternated between |R| = 4.2e-4 and 1.6e-3 N.
-    Every contact point is thus a
-    closest point of the wires' own cubics: extrapolating a cubic past its node instead
-    (the hold of earlier versions) is only C¹ with the next element, and in the full PED
-    (λ = 0.147) placed a held point 0.5 µm too shallow and 10 µm off the crossing, which was
-    then counted twice once the neighbour's projection found it; Newton cycled at every Δλ.
+    handed one). Points within R1 + R2 of each other on both wires (or ``SAME_POINT_TOL``
+    of the element length if that is larger) are the same contact, the wires'
+    cross-sections around them overlapping: the full PED (λ = 0.149, a shallow crossing)
+    had two minima 18 µm apart on both 15 µm wires, gaps 2.92 and 2.93 µm, the second seen
+    only through a handed row in every other iteration; counted as two, Newton alternated
+    between |R| = 4.2e-4 and 1.6e-3 N.
+
+    Every contact point is thus a closest point of the wires' own cubics. Extrapolating a
+    cubic past its node instead (the hold of earlier versions) is only C¹ with the next
+    element: in the full PED (λ = 0.147) it placed a held point 0.5 µm too shallow and
+    10 µm off the crossing, which was then counted twice once the neighbour's projection
+    found it, and Newton cycled at every Δλ.
 
     pairs : (m, 2) element ids, e1 < e2; the handed points look for their neighbours among
         these rows only: a neighbouring pair not evaluated has no point in force range.
