@@ -83,7 +83,7 @@ class BeamToBeamContact:
         self._start = np.zeros((0, 2))  # each candidate's projection start (``_evaluate``)
         self._slack = np.zeros(0)  # ḡ_lb − g_act of each candidate at the search (−∞: unknown)
         self._xt_search = None  # centerlines of all elements at the search
-        self._evaluated = self.pairs  # the pairs of the last evaluation (``_last``)
+        self._evaluated = self.pairs  # the pairs of the last evaluation (``_evaluation``)
         self._lam = 0.0  # λ of the last evaluation
         self.pattern_pairs = np.zeros((0, 2), dtype=np.int64)
         self.changed = False
@@ -94,13 +94,17 @@ class BeamToBeamContact:
         self.hist_key = np.zeros(0, dtype=np.int64)  # e1 * n_el + e2, sorted
         self.hist_n = np.zeros((0, 3))
         self.hist_xi = np.zeros((0, 2))
-        self._last = None
-        self._geometry = self._own = None  # of ``_last`` (``pairs.ElementPairs``)
+        self._evaluation = None  # ``pairs.ElementPairs`` of the last evaluation
         self.stats = {"candidate_pairs": 0, "active_pairs": 0, "degenerate_pairs": 0,
                       "not_converged_pairs": 0, "min_gap": None, "searches": 0, "re_solves": 0,
                       "pattern_pairs": 0, "pattern_growths": 0, "active_pairs_per_step": [],
                       "degenerate_penetrating": 0, "degenerate_penetrating_steps": 0}
         self._growths = 0  # in-step pattern growths on this rank since the last step
+
+    @property
+    def _last(self):
+        """The PairResult of the last evaluation (of ``_evaluated``)."""
+        return self._evaluation.result
 
     # search --------------------------------------------------------------------------------
     def _xt(self, view, elements):
@@ -257,8 +261,7 @@ class BeamToBeamContact:
         pairs = self.pairs if every_candidate else self._within_reach(view)
         out = self._evaluate(view, pairs, lam, self.s.history_normal)
         res = out.result
-        self._last, self._evaluated, self._lam = res, pairs, lam
-        self._geometry, self._own = out.geometry, out.own
+        self._evaluation, self._evaluated, self._lam = out, pairs, lam
         act = out.geometry[res.active]
         # Active outside the pattern: it grows now, the Assembler re-preallocates before K goes in.
         self._growths += self._extend_pattern(act)
@@ -270,11 +273,11 @@ class BeamToBeamContact:
         one evaluated), Δḡ = n · (Δr1(ξ) − Δr2(η)) the linearized change by the increment
         ``dview`` at their closest points. The candidates the iterate skipped that the
         increment may bring within ``limit`` of the force range are evaluated here."""
-        if self._last is None:
+        if self._evaluation is None:
             return np.zeros(0), np.zeros(0)
         pairs = self._within_reach(view, dview, limit)
         if pairs.shape[0] == self._evaluated.shape[0]:
-            res, geometry = self._last, self._geometry
+            res, geometry = self._last, self._evaluation.geometry
         else:
             out = self._evaluate(view, pairs, self._lam, self.s.history_normal)
             res, geometry = out.result, out.geometry
@@ -292,8 +295,9 @@ class BeamToBeamContact:
         res = self._last
         penetrating, _ = self._degenerate_penetration(res)  # against the previous history
         kept = _keeps_history(res)
-        self._store_history(self._evaluated[kept], res.normal_next[kept], self._own[kept, 0],
-                            self._own[kept, 1])
+        own = self._evaluation.own
+        self._store_history(self._evaluated[kept], res.normal_next[kept], own[kept, 0],
+                            own[kept, 1])
         ok = np.isin(res.status, _CONVERGED)
         counts = np.array([self.pairs.shape[0], res.active.size,
                            int(np.sum(res.status == contact_pairs.STATUS_DEGENERATE)),
@@ -375,7 +379,7 @@ class BeamToBeamContact:
                                                every_candidate=True))
         res = self._last
         ok = np.isin(res.status, _CONVERGED)
-        p = self._geometry[ok]
+        p = self._evaluation.geometry[ok]
         table = np.column_stack([p, res.xi[ok], res.eta[ok], res.gap[ok], res.force[ok],
                                  res.point1[ok], res.point2[ok]])
         tables = self.mpi.gather(table)
