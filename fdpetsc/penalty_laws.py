@@ -57,6 +57,19 @@ def largest_gap_change(gap, dgap, g_act, limit):
     return float(np.abs(dgap[near]).max()) if near.any() else 0.0
 
 
+def exceeds_gap_limits(before, after, g_act, max_change, max_entry):
+    """Whether exact gaps ``after`` of a trial state break the step limits that
+    ``largest_gap_change`` and ``entry_scale`` impose on the linearized ones: a point within
+    the force range (g ≤ g_act) before may not close by more than ``max_change``; a point
+    outside it or new (+inf before) may not enter it deeper than ``max_entry`` × g_act
+    (deeper than g_act − max_change without ``max_entry``). None: that limit is off."""
+    before, after = np.asarray(before), np.asarray(after)
+    change = np.inf if max_change is None else max_change
+    outside = (1.0 - max_entry) * g_act if max_entry is not None else g_act - change
+    floor = np.where(before <= g_act, before - change, outside)
+    return bool(np.any(after < floor))
+
+
 def entry_scale(gap, dgap, g_act, fraction):
     """The largest s ∈ (0, 1] for which no contact point outside the force range (g > g_act)
     enters it deeper than ``fraction`` of the range in the (linearized) change s Δg:

@@ -15,8 +15,8 @@ from fdpetsc import rotations
 from fdpetsc.assembly import Assembler, Dirichlet, NodalFrames
 from fdpetsc.beam.term import BeamElasticity
 from fdpetsc.loads import NodalLoads
-from fdpetsc.penalty_laws import entry_scale, largest_gap_change
-from fdpetsc.reductions import global_min
+from fdpetsc.penalty_laws import entry_scale, exceeds_gap_limits, largest_gap_change
+from fdpetsc.reductions import global_max, global_min
 from fdpetsc.timers import Timers
 
 DOF_NAMES = {"x": ("pos", 0), "y": ("pos", 1), "z": ("pos", 2),
@@ -203,6 +203,18 @@ class Problem:
             if max_entry is not None:
                 s = min(s, entry_scale(gap, dgap, g_act, max_entry))
         return global_min(self.comm.tompi4py(), s)
+
+    def exceeds_gap_limits(self, X, W, lam, max_change, max_entry):
+        """Whether the exact contact gaps at the trial state W break the limits of
+        ``gap_step_scale`` against those at X (``penalty_laws.exceeds_gap_limits``, the
+        Terms' ``gaps_at``). It catches what the linearized limits cannot see: a minimum of
+        the wires' distance that the step creates away from every closest point at X.
+        Collective."""
+        self.assembler.evaluate(X, lam)
+        view = self.assembler.view(W)
+        bad = [exceeds_gap_limits(*t.gaps_at(view), t.g_act, max_change, max_entry)
+               for t in self.terms if hasattr(t, "gaps_at")]  # every Term, no short cut
+        return bool(global_max(self.comm.tompi4py(), int(any(bad))))
 
     def step_warnings(self):
         return [w for ws in self._each("step_warnings") for w in ws]

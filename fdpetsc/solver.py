@@ -41,6 +41,9 @@ DEFAULT_PETSC_OPTIONS = {
 # 0.74 to 673 in six iterations); capped at 1 they may only shorten it. (bt reads maxstep as a
 # length: not set.)
 SECANT_LINE_SEARCHES = ("l2", "cp")
+# Halvings of a step whose exact gaps break the limits (``LoadStepper._halve_to_exact_gaps``):
+# the full PED's new minimum, 1.2 µm inside a wire, entered the force range at 2.66 µm after 6.
+EXACT_GAP_HALVINGS = 6
 
 
 def factorization(symmetric, solver_type="mumps"):
@@ -214,6 +217,7 @@ class LoadStepper:
             self._prescribed_position_dofs = np.intersect1d(self._position_dofs,
                                                             self.assembler.bc_dofs - lo)
             snes.setLineSearchPreCheck(self._limit_increment)
+            self._trial = self.assembler.U.duplicate()
         self.limited_iterations = 0
         snes.setFromOptions()
         snes.setConvergenceHistory(length=settings.max_iterations + 1, reset=True)
@@ -296,14 +300,36 @@ class LoadStepper:
         if self.s.max_gap_change is not None or self.s.max_range_entry is not None:
             scale = min(scale, self.problem.gap_step_scale(
                 X, Y, self._lam_target, self.s.max_gap_change, self.s.max_range_entry))
+            scale = self._halve_to_exact_gaps(X, Y, scale)
         if scale < 1.0:
             Y.scale(scale)
             self.limited_iterations += 1
 
+    def _halve_to_exact_gaps(self, X, Y, scale):
+        """``scale`` halved until the exact gaps at X + scale Y keep the gap limits
+        (``Problem.exceeds_gap_limits``), at most EXACT_GAP_HALVINGS times. The linearized
+        limits hold the closest points of X only. At a shallow crossing of two wires bent
+        around each other (the full PED at λ = 0.235, 20°) they touch along a flat valley of
+        their distance, and a Newton step that turned one wire about its contact point made
+        a new minimum 40 µm away on both wires, 1.2 µm inside the other wire, and Newton
+        cycled. A point the linearized scale put exactly at its limit may lie nanometres past
+        it and halve the step once more; with twice the limits that step cycled again."""
+        for _ in range(EXACT_GAP_HALVINGS):
+            self._trial.waxpy(scale, Y, X)
+            if not self.problem.exceeds_gap_limits(X, self._trial, self._lam_target,
+                                                   self.s.max_gap_change,
+                                                   self.s.max_range_entry):
+                break
+            scale *= 0.5
+        return scale
+
     def _limit_increment(self, X, Y):
         """Line-search pre-check: a step that carries wires far past each other (or into the
-        tube) before their contact is seen cannot be taken back by Newton."""
+        tube) before their contact is seen cannot be taken back by Newton. PETSc's newtonls
+        steps to X − λY: Y is the negative increment, and the gap limits need its sign."""
+        Y.scale(-1.0)
         self._scale_to_limits(X, Y)
+        Y.scale(-1.0)
         return True
 
     def _limit_predictor(self, U_n, dU):

@@ -1,11 +1,12 @@
 """solver.max_gap_change and solver.max_range_entry: the linearized change of the contact gaps
 an increment brings into or moves within the force range, against finite differences of the
-gaps; the entry depth's scale against the closed form; both limits in a run (same solution,
-scaled iterations)."""
+gaps; the entry depth's scale against the closed form; the limits applied to the increment
+Newton takes (PETSc's negative direction), and to the exact gaps of the step by halving;
+both limits in a run (same solution, scaled iterations)."""
 import numpy as np
 import pytest
 
-from fdpetsc.penalty_laws import entry_scale, largest_gap_change
+from fdpetsc.penalty_laws import entry_scale, exceeds_gap_limits, largest_gap_change
 
 from tests.conftest import end_treatment_scene, read_monitors, read_run, run_inprocess, write_scene
 
@@ -110,6 +111,76 @@ def test_step_scale_stops_entering_points_at_the_floor(tmp_path):
     assert lows and min(lows) == pytest.approx(0.0, abs=1e-12)
 
 
+def test_exact_gap_limits_closed_form():
+    """g_act = 3, max_change 1, fraction 0.1: a point in range (g ≤ 3) may close by 1, one
+    outside or new (+inf) may reach 2.7; +inf after (no point) never breaks a limit."""
+    before = np.array([2.0, 3.0, 5.0, np.inf, 1.0])
+    ok = np.array([1.0, 2.0, 2.7, 2.7, np.inf])
+    assert not exceeds_gap_limits(before, ok, 3.0, 1.0, 0.1)
+    for i, bad in enumerate([0.99, 1.99, 2.69, 2.69]):
+        after = ok.copy()
+        after[i] = bad
+        assert exceeds_gap_limits(before, after, 3.0, 1.0, 0.1)
+    # without the entry limit an outside point may close to g_act − max_change
+    assert not exceeds_gap_limits(before[2:4], [2.0, 2.0], 3.0, 1.0, None)
+    assert exceeds_gap_limits(before[2:4], [2.0, 1.99], 3.0, 1.0, None)
+    # without the change limit only entering points count
+    assert not exceeds_gap_limits(before[:2], [-5.0, -5.0], 3.0, None, 0.1)
+
+
+def limited_stepper(tmp_path, **limits):
+    """The scene with ``limits``, its Problem at λ = 1 and a LoadStepper, and an increment
+    that takes many contact points into the force range."""
+    from fdpetsc.driver import prepare
+    from fdpetsc.solver import LoadStepper
+
+    sc, _, problem, _, _ = prepare(write_scene(tmp_path, scene(tmp_path / "out", **limits)))
+    U = problem.assembler.U.duplicate()
+    problem.begin_step(U, 1.0)
+    stepper = LoadStepper(problem, sc.solver, log=lambda *a, **k: None)
+    stepper._lam_target = 1.0
+    dX = U.duplicate()
+    arr = np.zeros(dX.getLocalSize())
+    pos = problem.model.kinematics.pos_dofs
+    arr[pos.ravel()] = 0.02 * np.random.default_rng(5).standard_normal(pos.size)
+    dX.setArray(arr)
+    return problem, stepper, U, dX
+
+
+def test_precheck_limits_the_increment_newton_takes(tmp_path, monkeypatch):
+    """newtonls steps to X − λY: the pre-check scales Y by the entry limit's scale of −Y,
+    the increment taken (which differs from the scale of Y itself)."""
+    problem, stepper, U, dX = limited_stepper(tmp_path, max_range_entry=0.1)
+    monkeypatch.setattr(problem, "exceeds_gap_limits", lambda *a, **k: False)
+    s = problem.gap_step_scale(U, dX, 1.0, max_entry=0.1)
+    reverse = -dX
+    assert 0.0 < s < 1.0 and s != pytest.approx(problem.gap_step_scale(U, reverse, 1.0,
+                                                                      max_entry=0.1))
+    Y = reverse.copy()  # the Newton direction of the increment dX
+    stepper._limit_increment(U, Y)
+    np.testing.assert_allclose(Y.getArray(), -s * dX.getArray(), rtol=1e-14, atol=0.0)
+
+
+def test_step_is_halved_until_its_exact_gaps_keep_the_limits(tmp_path):
+    """Given the whole of a large increment, the first halving whose exact gaps keep the
+    limits is returned, and twice it does not; the linearized scale of the same increment
+    keeps them too."""
+    from fdpetsc.solver import EXACT_GAP_HALVINGS
+
+    problem, stepper, U, dX = limited_stepper(tmp_path, max_gap_change=0.002,
+                                              max_range_entry=0.1)
+
+    def exceeds(scale):
+        W = U.copy()
+        W.axpy(scale, dX)
+        return problem.exceeds_gap_limits(U, W, 1.0, 0.002, 0.1)
+
+    s = stepper._halve_to_exact_gaps(U, dX, 1.0)
+    assert 2.0 ** -EXACT_GAP_HALVINGS < s < 1.0 and s == 2.0 ** round(np.log2(s))
+    assert not exceeds(s) and exceeds(2.0 * s)
+    assert not exceeds(problem.gap_step_scale(U, dX, 1.0, 0.002, 0.1))
+
+
 def test_entry_limit_needs_a_law_with_a_force_range(tmp_path):
     from fdpetsc.scene import SceneError, load_scene
 
@@ -124,6 +195,9 @@ def test_entry_limit_needs_a_law_with_a_force_range(tmp_path):
 @pytest.mark.parametrize("limits", [{"max_gap_change": 0.002}, {"max_range_entry": 0.1}],
                          ids=["max_gap_change", "max_range_entry"])
 def test_limits_scale_iterations_without_changing_the_solution(tmp_path, limits):
+    """Limited steps take more iterations per distance, but the entry limit saves the
+    iterations that points carried through the whole force range in one step cost (this
+    scene: 43 instead of 128)."""
     free = tmp_path / "free"
     limited = tmp_path / "limited"
     assert run_inprocess("run", write_scene(tmp_path, scene(free), "free.yaml")) == 0
@@ -132,7 +206,10 @@ def test_limits_scale_iterations_without_changing_the_solution(tmp_path, limits)
                                             "limited.yaml")) == 0
     a, b = read_run(free), read_run(limited)
     assert a["limited_iterations"] == 0 < b["limited_iterations"]
-    assert b["newton_iterations"] > a["newton_iterations"]
+    if "max_range_entry" in limits:
+        assert b["newton_iterations"] < a["newton_iterations"]
+    else:
+        assert b["newton_iterations"] > a["newton_iterations"]
     last_a, last_b = read_monitors(free)[-1], read_monitors(limited)[-1]
     for k in ("back.x", "back.y", "back.z"):
         assert last_b[k] == pytest.approx(last_a[k], rel=1e-7, abs=1e-9)

@@ -325,11 +325,11 @@ def pair_states_kernel(xt1, l1, xt2, l2, R1, R2, n_prev, use_prev, law, params,
 
 
 @nb.njit(cache=True)
-def same_points(key, p1, p2, tol, first, others, lower_only):
-    """For each pair i in ``first``, whether a pair j ≠ i in ``others`` (both index arrays
-    into the pair arrays, ``others`` sorted by ``key``; with ``lower_only`` only j < i) has
-    the same wire-pair ``key`` and points within ``tol[i]`` of i's on both wires."""
-    out = np.zeros(first.shape[0], dtype=np.bool_)
+def same_point(key, p1, p2, tol, first, others, lower_only):
+    """For each pair i in ``first``, a pair j ≠ i in ``others`` (both index arrays into the
+    pair arrays, ``others`` sorted by ``key``; with ``lower_only`` only j < i) with the same
+    wire-pair ``key`` and points within ``tol[i]`` of i's on both wires; −1 where none."""
+    out = np.full(first.shape[0], -1, dtype=np.int64)
     okeys = key[others]
     for k in range(first.shape[0]):
         i = first[k]
@@ -342,7 +342,7 @@ def same_points(key, p1, p2, tol, first, others, lower_only):
             d1 = np.sqrt(_dot(p1[i] - p1[j], p1[i] - p1[j]))
             d2 = np.sqrt(_dot(p2[i] - p2[j], p2[i] - p2[j]))
             if d1 < tol[i] and d2 < tol[i]:
-                out[k] = True
+                out[k] = j
                 break
     return out
 

@@ -193,6 +193,50 @@ def _with_rows(res, rows, other, take):
                       **fields)
 
 
+_HELD = (STATUS_ACTIVE, STATUS_INACTIVE)
+
+
+def _wire_pair_key(wire, pairs):
+    return wire[pairs[:, 0]] * (int(wire.max()) + 1) + wire[pairs[:, 1]]
+
+
+def _same_contact_tol(g1, g2, l_e, radius):
+    """Points of the same two wires this close on both are one contact: R1 + R2 (their
+    cross-sections overlap), at least ``_k.SAME_POINT_TOL`` of the element length."""
+    return np.maximum(_k.SAME_POINT_TOL * np.minimum(l_e[g1], l_e[g2]), radius[g1] + radius[g2])
+
+
+def _same_point(key, p1, p2, tol, first, others, lower_only=False):
+    """``_kernels.same_point`` with ``others`` in any order."""
+    others = others[np.argsort(key[others], kind="stable")]
+    return _k.same_point(key, p1, p2, tol, first, others, lower_only)
+
+
+def earlier_gaps(earlier, later, l_e, radius, wire):
+    """ḡ of the same contact at an earlier state for each row's converged point at a later
+    one (``ElementPairs`` of the same rows at both): the row's own point if it held one then,
+    else a point then held on the same two wires within the same-contact tolerance on both
+    wires (a point passing a node changes rows), +inf where there was none (a new minimum of
+    the distance). Returns (earlier ḡ, later ḡ) per row, +inf where a row holds no
+    converged point at the later state."""
+    res0, res1 = earlier.result, later.result
+    before = np.where(np.isin(res0.status, _HELD), res0.gap, np.inf)
+    after = np.where(np.isin(res1.status, _HELD), res1.gap, np.inf)
+    new = np.flatnonzero(np.isfinite(after) & ~np.isfinite(before))
+    held = np.flatnonzero(np.isfinite(before))
+    if new.size and held.size:
+        m = after.size
+        key = np.tile(_wire_pair_key(wire, earlier.geometry), 2)
+        p1 = np.concatenate([res0.point1, res1.point1])
+        p2 = np.concatenate([res0.point2, res1.point2])
+        tol = np.zeros(2 * m)
+        g = later.geometry[new]
+        tol[m + new] = _same_contact_tol(g[:, 0], g[:, 1], l_e, radius)
+        j = _same_point(key, p1, p2, tol, m + new, held)
+        before[new[j >= 0]] = before[j[j >= 0]]
+    return before, after
+
+
 def evaluate_element_pairs(pairs, xt_of, l_e, radius, first, last, wire, *, n_prev=None,
                            has_prev=None, start=None, use_history=False, law=LAW_LINEAR,
                            params=None, min_angle=0.0):
@@ -241,16 +285,41 @@ def evaluate_element_pairs(pairs, xt_of, l_e, radius, first, last, wire, *, n_pr
             has_prev=None if has_prev is None else has_prev[rows],
             xi0=xi0, eta0=eta0, closed1=last[g1], closed2=last[g2], **law_kw)
 
-    all_rows = np.arange(m)
-    res = run(all_rows, e1, e2, start[:, 0], start[:, 1])
+    res = run(np.arange(m), e1, e2, start[:, 0], start[:, 1])
     own = np.stack([res.xi, res.eta], axis=1)
     geometry = pairs.copy()
+    wkey = _wire_pair_key(wire, pairs)
+    res = _hand_over(res, geometry, run, pairs, wkey, l_e, radius, first, last)
+    return ElementPairs(res, geometry, own)
+
+
+def _unheld(new, res, wkey, rows, tol):
+    """Indices of the converged points of ``new`` (points of the rows ``rows``, within
+    ``tol`` of each other the same contact) that no row of ``res`` holds and that no earlier
+    one of ``new`` repeats."""
+    m = res.status.size
+    key = np.concatenate([wkey, wkey[rows]])
+    p1 = np.concatenate([res.point1, new.point1])
+    p2 = np.concatenate([res.point2, new.point2])
+    tols = np.concatenate([np.zeros(m), tol])
+    fresh = m + np.flatnonzero(np.isin(new.status, _HELD))
+    held = np.flatnonzero(np.isin(res.status, _HELD))
+    fresh = fresh[_same_point(key, p1, p2, tols, fresh, held) < 0]
+    return fresh[_same_point(key, p1, p2, tols, fresh, fresh, lower_only=True) < 0] - m
+
+
+def _hand_over(res, geometry, run, pairs, wkey, l_e, radius, first, last):
+    """``res`` with the points its rows found just outside their elements projected again
+    on the neighbouring elements (``evaluate_element_pairs``); ``geometry`` is updated in
+    place."""
+    m = pairs.shape[0]
+    e1, e2 = pairs[:, 0], pairs[:, 1]
     s1, s2 = _side(res.xi, last[e1]), _side(res.eta, last[e2])
     beyond = ((s1 > 0) & last[e1]) | ((s1 < 0) & first[e1]) | \
              ((s2 > 0) & last[e2]) | ((s2 < 0) & first[e2])
     rows = np.flatnonzero(res.near & ~beyond)
     if not rows.size:
-        return ElementPairs(res, geometry, own)
+        return res
     g1, g2 = e1[rows] + s1[rows], e2[rows] + s2[rows]
     n_el = int(max(pairs.max(), g2.max())) + 1
     keys = e1 * n_el + e2
@@ -260,24 +329,10 @@ def evaluate_element_pairs(pairs, xt_of, l_e, radius, first, last, wire, *, n_pr
     found = keys[order][pos] == tkey
     rows, g1, g2 = rows[found], g1[found], g2[found]
     if not rows.size:
-        return ElementPairs(res, geometry, own)
+        return res
     handed = run(rows, g1, g2, res.xi[rows] - 2.0 * s1[rows], res.eta[rows] - 2.0 * s2[rows])
-    # Same contact: a point held on the same two wires (an own row's, or an earlier handed
-    # row's) within tol on both wires.
-    tol = np.maximum(_k.SAME_POINT_TOL * np.minimum(l_e[g1], l_e[g2]), radius[g1] + radius[g2])
-    w1, w2 = wire[e1], wire[e2]
-    wkey = w1 * (int(max(w1.max(), w2.max())) + 1) + w2
-    held = np.flatnonzero(np.isin(res.status, (STATUS_ACTIVE, STATUS_INACTIVE)))
-    fresh = np.flatnonzero(np.isin(handed.status, (STATUS_ACTIVE, STATUS_INACTIVE)))
-    key = np.concatenate([wkey, wkey[rows]])
-    p1 = np.concatenate([res.point1, handed.point1])
-    p2 = np.concatenate([res.point2, handed.point2])
-    tols = np.concatenate([np.zeros(m), tol])
-    held = held[np.argsort(key[held], kind="stable")]
-    fresh = fresh[~_k.same_points(key, p1, p2, tols, m + fresh, held, False)]
-    by_key = m + fresh[np.argsort(key[m + fresh], kind="stable")]
-    take = fresh[~_k.same_points(key, p1, p2, tols, m + fresh, by_key, True)]
+    take = _unheld(handed, res, wkey, rows, _same_contact_tol(g1, g2, l_e, radius))
     if take.size:
         res = _with_rows(res, rows[take], handed, take)
         geometry[rows[take]] = np.stack([g1[take], g2[take]], axis=1)
-    return ElementPairs(res, geometry, own)
+    return res

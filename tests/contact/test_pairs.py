@@ -8,6 +8,7 @@ from fdpetsc.contact.pairs import (
     STATUS_DEGENERATE,
     STATUS_INACTIVE,
     STATUS_OUTSIDE,
+    earlier_gaps,
     evaluate_element_pairs,
     evaluate_pairs,
 )
@@ -305,6 +306,31 @@ def test_point_just_past_an_element_is_handed_to_the_neighbour():
     ea, eb, xc = _straight_wire_and_crosser(-0.1)  # ξ = −1.1 on e+1: handed back to e
     back = evaluate_element_pairs([[0, 2], [1, 2]], **_handing(ea, eb, xc))
     assert list(back.result.status) == [STATUS_ACTIVE, STATUS_OUTSIDE]
+
+
+def test_earlier_gap_follows_a_point_across_a_node():
+    """The crosser 0.35 above the wire at x = −0.1 (on e), then 0.3 above: at x = −0.05 the
+    point's earlier gap is its row's, 0.35 − 0.4; at x = 0.1 (on e+1) the point changed
+    rows, and its earlier gap is still e's; moved to x = 1.5 instead, farther than
+    R1 + R2 = 0.4 on both wires, it is a new point (+inf)."""
+    rows = np.array([[0, 2], [1, 2]])
+
+    def state(x, z):
+        ea, eb, xc = _straight_wire_and_crosser(x)
+        xc[[2, 8]] = z
+        kw = _handing(ea, eb, xc)
+        return evaluate_element_pairs(rows, **kw), kw
+
+    earlier, kw = state(-0.1, 0.35)
+    assert list(earlier.result.status) == [STATUS_ACTIVE, STATUS_OUTSIDE]
+    for x, row, expected in ((-0.05, 0, 0.35 - 0.4), (0.1, 1, 0.35 - 0.4), (1.5, 1, np.inf)):
+        later, _ = state(x, 0.3)
+        assert later.result.status[row] == STATUS_ACTIVE
+        assert later.result.status[1 - row] == STATUS_OUTSIDE
+        before, after = earlier_gaps(earlier, later, kw["l_e"], kw["radius"], kw["wire"])
+        assert after[1 - row] == np.inf  # no point later
+        assert before[row] == pytest.approx(expected, abs=1e-12)
+        assert after[row] == pytest.approx(0.3 - 0.4, abs=1e-12)
 
 
 def _double_well_crosser():
