@@ -17,15 +17,16 @@
 # viscous term had negative eigenvalues, non-axisymmetric modes), so the intermediate states
 # keep the drag of their own step (1–3e-2 N); easy_iterations 20 lets Δλ grow again after
 # the 13–25-iteration steps this takes.
-# path_rtol 0.01: at λ = 0.1497 (step 49) every increment cycled with |R| ≈ 1e-4–1e-3 N at
+# path_rtol 0.05: at λ = 0.1497 (step 49) every increment cycled with |R| ≈ 1e-4–1e-3 N at
 # a 21° crossing next to a node, where the distance of the two wires has two minima 9 µm
 # apart, 15 nm apart in gap, each existing in every other Newton iterate (point contact is
-# ill-posed there; line contact would be the remedy); the steps before λ = 1 now converge
-# to 1e-2 of the force scale (≈ 2e-3 N, below the drag they keep), the last to rtol.
-# Status: not yet run to λ = 1 (docs/validation.md): at λ = 0.2349 (step 84) every increment
-# fails with |R| ≈ 0.027 N in the wire–wire contact at s = 14.5–14.7 mm; it continues from
-# its checkpoint with
-# `fdpetsc run cases/stepwise/stepwise_wide_end.yaml --np 2 --restart`.
+# ill-posed there; line contact would be the remedy); with 0.01 (≈ 2e-3 N) the run went on
+# to λ = 0.2349 (step 84); from step 86, 0.05 (≈ 1e-2 N, the drag the states keep anyway).
+# The steps before λ = 1 converge to it, the last to rtol.
+# Status: not yet run to λ = 1 (docs/validation.md): at λ = 0.2351 (step 86) every
+# increment fails where two wires lying along each other (20° crossings of the banded
+# rings) are driven into each other by every Newton step; it continues from its checkpoint
+# with `fdpetsc run cases/stepwise/stepwise_wide_end.yaml --np 2 --restart`.
 title: stepwise compression (PED, braiding angle 137.6°, held at its wide end)
 braid:
   wires_per_family: 24
@@ -72,7 +73,7 @@ solver:
   steps: 200
   max_step: 0.01
   max_iterations: 30
-  path_rtol: 0.01
+  path_rtol: 0.05
   easy_iterations: 20
   max_increment: 0.05
   max_gap_change: 0.003
