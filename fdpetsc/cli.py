@@ -1,4 +1,4 @@
-"""Command line: ``fdpetsc run|check|geometry|post|sweep|study``.
+"""Command line: ``fdpetsc run|check|geometry|diagnose|post|sweep|study``.
 
 Exit status: 0 done; 2 bad input (the message names the key or value, nothing is written);
 1 the solve failed (run.json says why, every converged step is kept).
@@ -39,6 +39,13 @@ def _parser():
         help="continue from the last converged step in the output directory (checkpoint.h5)")
     add("check", "validate the scene and print the model summary (writes nothing)", out=False)
     add("geometry", "build the model and write its reference configuration (step 0)")
+    sp = add("diagnose", "solve the next increment again from the checkpoint (the first one "
+             "without) and list, per Newton iteration, the contact points near the largest "
+             "residual (writes nothing)")
+    sp.add_argument("--dlam", type=float, metavar="D", default=None,
+                    help="the increment Δλ (default: the run's next one)")
+    sp.add_argument("--near", nargs="+", metavar="WIRE@S", default=[],
+                    help="also watch the node nearest to arc length S (mm) of WIRE")
     sp = sub.add_parser("post", help="post-process an output directory",
                         description="post-process an output directory (reads only DIR)")
     sp.add_argument("dir", metavar="DIR", help="output directory of a run")
@@ -170,6 +177,8 @@ def main(argv=None):
         return driver.post(args.dir)
     if args.command == "run":
         return driver.run(args.scene, args.out, restart=args.restart)
+    if args.command == "diagnose":
+        return driver.diagnose(args.scene, args.out, args.dlam, args.near)
     if args.command == "sweep":
         from fdpetsc import sweep
 

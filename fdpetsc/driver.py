@@ -173,32 +173,46 @@ def _run_summary(scene, model, problem, stepper, status, checks, message=None, l
     return out
 
 
-def run(scene_path, out=None, restart=False):
-    """Solve the scene; with ``restart`` continue from the output directory's checkpoint."""
+def _stepper(scene, problem, out_dir, restart):
+    """(LoadStepper, the checkpoint or None): with ``restart`` the Problem and the stepper
+    continue from the output directory's checkpoint. None after reporting a checkpoint that
+    cannot be used (the caller exits with status 2)."""
     from fdpetsc import checkpoint
-    from fdpetsc.output import Output
-    from fdpetsc.solver import LoadStepper, SolveFailed, StepRecord
+    from fdpetsc.solver import LoadStepper
 
-    prepared = _prepare_or_report(scene_path, out)
-    if prepared is None:
-        return EXIT_BAD_INPUT
-    scene, model, problem, checks, out_dir = prepared
-    digest = checkpoint.scene_digest(scene)
     saved = None
     if restart:
         try:
             saved = checkpoint.load(_comm().tompi4py(), out_dir, scene, problem.term_names)
         except checkpoint.CheckpointError as exc:
             _error(exc)
-            return EXIT_BAD_INPUT
+            return None
         problem.restore(saved["problem"])
     stepper = LoadStepper(problem, scene.solver, log=_say)
     if saved is not None:
         stepper.restore(saved["stepper"])
-        if stepper.finished:
-            _say(f"{out_dir}: the run already converged (step {stepper.steps_done}, "
-                 f"λ = {stepper.lam:.6g}); nothing to do")
-            return EXIT_OK
+    return stepper, saved
+
+
+def run(scene_path, out=None, restart=False):
+    """Solve the scene; with ``restart`` continue from the output directory's checkpoint."""
+    from fdpetsc import checkpoint
+    from fdpetsc.output import Output
+    from fdpetsc.solver import SolveFailed, StepRecord
+
+    prepared = _prepare_or_report(scene_path, out)
+    if prepared is None:
+        return EXIT_BAD_INPUT
+    scene, model, problem, checks, out_dir = prepared
+    digest = checkpoint.scene_digest(scene)
+    started = _stepper(scene, problem, out_dir, restart)
+    if started is None:
+        return EXIT_BAD_INPUT
+    stepper, saved = started
+    if saved is not None and stepper.finished:
+        _say(f"{out_dir}: the run already converged (step {stepper.steps_done}, "
+             f"λ = {stepper.lam:.6g}); nothing to do")
+        return EXIT_OK
     for line in _summary_lines(scene, model, problem, checks):
         _say(line)
     if saved is None:
@@ -242,6 +256,48 @@ def run(scene_path, out=None, restart=False):
     _say(f"converged: {stepper.steps_done} steps, {stepper.total_iterations} Newton iterations, "
          f"{stepper.total_cuts} cuts; output in {out_dir}")
     return EXIT_OK
+
+
+def diagnose(scene_path, out=None, dlam=None, near=(), count=3):
+    """Solve the next increment again from the output directory's checkpoint (the first
+    from λ = 0 without one) and print the per-iterate report of ``fdpetsc.diagnose``;
+    writes nothing. Exit status 0 if the increment converged, 1 if not."""
+    from fdpetsc import checkpoint
+    from fdpetsc import diagnose as report
+
+    prepared = _prepare_or_report(scene_path, out)
+    if prepared is None:
+        return EXIT_BAD_INPUT
+    scene, model, problem, checks, out_dir = prepared
+    try:
+        near = report.parse_near(near, list(model.wire_names))
+        if dlam is not None and not 0.0 < dlam <= 1.0:
+            raise ValueError(f"--dlam {dlam:g}: must be > 0 and <= 1")
+    except ValueError as exc:
+        _error(exc)
+        return EXIT_BAD_INPUT
+    started = _stepper(scene, problem, out_dir,
+                       os.path.exists(os.path.join(out_dir, checkpoint.CHECKPOINT)))
+    if started is None:
+        return EXIT_BAD_INPUT
+    stepper, saved = started
+    if saved is None:
+        _say(f"{out_dir} has no checkpoint: the first increment from λ = 0")
+    elif stepper.finished:
+        _error(f"{out_dir}: the run converged to λ = 1 (step {stepper.steps_done}); there is "
+               "no next increment to diagnose")
+        return EXIT_BAD_INPUT
+    else:
+        _say(f"from the checkpoint of step {stepper.steps_done} (λ = {stepper.lam:.6f})")
+    recorder = report.IterateRecorder(problem, stepper)
+    stepper.snes.setMonitor(recorder)
+    attempt, target = stepper.solve_increment(stepper.dlam if dlam is None else dlam)
+    _say(f"increment λ = {stepper.lam:.6f} → {target:.6f}: "
+         f"{'converged' if attempt.accepted else 'not converged'} ({attempt.why()}, "
+         f"{attempt.iterations} iterations)")
+    for line in report.report(problem, recorder, problem.assembler.U, target, near, count):
+        _say(line)
+    return EXIT_OK if attempt.accepted else EXIT_FAILED
 
 
 def post(out_dir):

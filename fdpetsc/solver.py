@@ -219,6 +219,8 @@ class LoadStepper:
             snes.setLineSearchPreCheck(self._limit_increment)
             self._trial = self.assembler.U.duplicate()
         self.limited_iterations = 0
+        # (linearized, final) scale of the last limited step (``_scale_to_limits``)
+        self.step_scales = (1.0, 1.0)
         snes.setFromOptions()
         snes.setConvergenceHistory(length=settings.max_iterations + 1, reset=True)
         self.snes = snes
@@ -297,10 +299,12 @@ class LoadStepper:
             limit = max(self.s.max_increment, move_floor)
             if m > limit:
                 scale = limit / m
+        linear = scale
         if self.s.max_gap_change is not None or self.s.max_range_entry is not None:
-            scale = min(scale, self.problem.gap_step_scale(
+            linear = scale = min(scale, self.problem.gap_step_scale(
                 X, Y, self._lam_target, self.s.max_gap_change, self.s.max_range_entry))
             scale = self._halve_to_exact_gaps(X, Y, scale)
+        self.step_scales = (linear, scale)
         if scale < 1.0:
             Y.scale(scale)
             self.limited_iterations += 1
@@ -537,6 +541,28 @@ class LoadStepper:
         return residual_report.describe(residual_report.largest_residuals(self.problem, U, target))
 
     # stepping ---------------------------------------------------------------------------------
+    def _begin_increment(self, U, U_n, dlam):
+        """Start the increment λ → λ + Δλ (Δλ ≤ 1 − λ) from the state U, kept in U_n; the
+        target λ."""
+        target = self.lam + dlam
+        if 1.0 - target < 1e-9:
+            target = 1.0
+        U.copy(U_n)
+        self._lam_target = target
+        if self.problem.begin_step(U, target):
+            self._use_new_jacobian()
+        return target
+
+    def solve_increment(self, dlam):
+        """Solve the increment λ → λ + Δλ from the current state as a step would (no
+        relaxation repeats), without accepting it (``fdpetsc diagnose``); (the Attempt, the
+        target λ), U left at its last iterate."""
+        U = self.assembler.U
+        U_n = U.duplicate()
+        self._dU = U.duplicate()
+        target = self._begin_increment(U, U_n, min(dlam, 1.0 - self.lam))
+        return self._solve_step(U, U_n, target, self.steps_done), target
+
     def run(self):
         s = self.s
         U = self.assembler.U
@@ -547,13 +573,7 @@ class LoadStepper:
         step = self.steps_done
         while not self.finished:
             dlam = min(dlam, 1.0 - self.lam)
-            target = self.lam + dlam
-            if 1.0 - target < 1e-9:
-                target = 1.0
-            U.copy(U_n)
-            self._lam_target = target
-            if self.problem.begin_step(U, target):
-                self._use_new_jacobian()
+            target = self._begin_increment(U, U_n, dlam)
             t0 = time.perf_counter()
             attempt = self._solve_step(U, U_n, target, step)
             its, history = attempt.iterations, attempt.history

@@ -106,6 +106,11 @@ class BeamToBeamContact:
         """The PairResult of the last evaluation (of ``_evaluated``)."""
         return self._evaluation.result
 
+    def last_evaluation(self):
+        """(the element pairs, their ``pairs.ElementPairs``) of the last evaluation, None
+        before the first (``fdpetsc.diagnose``)."""
+        return None if self._evaluation is None else (self._evaluated, self._evaluation)
+
     # search --------------------------------------------------------------------------------
     def _xt(self, view, elements):
         return self.xt_ref[elements] + view.values(self.cl_dofs[elements])
