@@ -7,7 +7,8 @@ of the last iterate" names where, and what happens there iterate by iterate says
 that flickers between two minima of the wires' distance, one found outside its elements, a
 minimum that a step creates inside a wire). Per iterate k the report gives |R|, the scale the
 step limits applied to the Newton step that led to it (``solver.max_increment``,
-``max_gap_change``, ``max_range_entry``: linearized, then after the exact-gap halvings), and
+``max_gap_change``, ``max_range_entry``: linearized, then after the exact-gap halvings), the
+point whose exact gap broke the limits most at the first trial of those halvings, and
 for every element pair whose point lies on an element within one element of the watched
 nodes: its elements, the elements its point lies on (a neighbour's when handed over), status,
 (ξ, η), the enhanced gap ḡ in µm (scene lengths in mm) and the contact force f_c. The watched
@@ -46,8 +47,11 @@ class IterateRecorder:
             rows = dict(pair=pairs[keep], geometry=out.geometry[keep], status=res.status[keep],
                         xi=res.xi[keep], eta=res.eta[keep], gap=res.gap[keep],
                         force=res.force[keep])
-        scales = self.stepper.step_scales if it > 0 else (1.0, 1.0)
-        self.iterates.append(dict(it=it, norm=float(norm), scales=scales, rows=rows))
+        limited = it > 0  # iterate 0 follows the predictor
+        self.iterates.append(dict(
+            it=it, norm=float(norm), rows=rows,
+            scales=self.stepper.step_scales if limited else (1.0, 1.0),
+            violation=self.stepper.gap_violation if limited else None))
 
 
 def _watched_nodes(model, nodes, near):
@@ -92,7 +96,7 @@ def report(problem, recorder, U, lam, near=(), count=3):
     near_el = np.unique(np.concatenate([on - 1, on, on + 1]))
     near_el = near_el[(near_el >= 0) & (near_el < layout.n_elements)]
     near_el = near_el[np.isin(layout.elem_wire[near_el], layout.elem_wire[on])]
-    gathered = mpi.gather([it["rows"] for it in recorder.iterates], root=0)
+    gathered = mpi.gather([(it["rows"], it["violation"]) for it in recorder.iterates], root=0)
     if mpi.Get_rank() != 0:
         return []
     l_e = model.kinematics.l_e
@@ -109,7 +113,13 @@ def report(problem, recorder, U, lam, near=(), count=3):
         linear, exact = it["scales"]
         lines.append(f"iterate {it['it']:3d}  |R| = {it['norm']:.4e}  step scale "
                      f"{linear:.4g} (linearized limits), {exact:.4g} (exact gaps)")
-        parts = [g[k] for g in gathered if g[k] is not None and g[k]["pair"].size]
+        found = [g[k][1] for g in gathered if g[k][1] is not None and g[k][1][1] is not None]
+        if found:
+            scale, (margin, (e1, e2), before, after) = min(found, key=lambda v: v[1][0])
+            lines.append(f"    exact gaps at scale {scale:.4g}: pair ({e1}, {e2}) ḡ "
+                         f"{1e3 * before:+.4f} → {1e3 * after:+.4f} µm, {-1e3 * margin:.4f} µm "
+                         "past its limit")
+        parts = [g[k][0] for g in gathered if g[k][0] is not None and g[k][0]["pair"].size]
         if not parts:
             continue
         rows = {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}

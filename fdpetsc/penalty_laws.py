@@ -57,9 +57,10 @@ def largest_gap_change(gap, dgap, g_act, limit):
     return float(np.abs(dgap[near]).max()) if near.any() else 0.0
 
 
-def exceeds_gap_limits(before, after, g_act, max_change, max_entry):
-    """Whether exact gaps ``after`` of a trial state break the step limits that
-    ``largest_gap_change`` and ``entry_scale`` impose on the linearized ones: a point within
+def gap_limit_margins(before, after, g_act, max_change, max_entry):
+    """after − the lowest gap the step limits allow each point, for exact gaps ``after`` of a
+    trial state (negative: the limit is broken). The limits are those that
+    ``largest_gap_change`` and ``entry_scale`` impose on the linearized gaps: a point within
     the force range (g ≤ g_act) before may not close by more than ``max_change``; a point
     outside it or new (+inf before) may not enter it deeper than ``max_entry`` × g_act
     (deeper than g_act − max_change without ``max_entry``). None: that limit is off."""
@@ -67,7 +68,14 @@ def exceeds_gap_limits(before, after, g_act, max_change, max_entry):
     change = np.inf if max_change is None else max_change
     outside = (1.0 - max_entry) * g_act if max_entry is not None else g_act - change
     floor = np.where(before <= g_act, before - change, outside)
-    return bool(np.any(after < floor))
+    with np.errstate(invalid="ignore"):  # inf − inf: no point after, no limit
+        margin = after - floor
+    return np.where(np.isinf(after), np.inf, margin)
+
+
+def exceeds_gap_limits(before, after, g_act, max_change, max_entry):
+    """Whether any exact gap of a trial state breaks the step limits (``gap_limit_margins``)."""
+    return bool(np.any(gap_limit_margins(before, after, g_act, max_change, max_entry) < 0.0))
 
 
 def entry_scale(gap, dgap, g_act, fraction):

@@ -15,7 +15,7 @@ from fdpetsc import rotations
 from fdpetsc.assembly import Assembler, Dirichlet, NodalFrames
 from fdpetsc.beam.term import BeamElasticity
 from fdpetsc.loads import NodalLoads
-from fdpetsc.penalty_laws import entry_scale, exceeds_gap_limits, largest_gap_change
+from fdpetsc.penalty_laws import entry_scale, gap_limit_margins, largest_gap_change
 from fdpetsc.reductions import global_max, global_min
 from fdpetsc.timers import Timers
 
@@ -120,6 +120,7 @@ class Problem:
         # and is no Term of the checkpoint (its figures are the LoadStepper's).
         self._state_terms = list(self.terms)
         self.stabilization = stabilization
+        self.gap_violation = None  # ``exceeds_gap_limits``
         if stabilization is not None:
             self.terms.append(stabilization)
         self.symmetric_tangent = self._symmetric_tangent()
@@ -206,15 +207,25 @@ class Problem:
 
     def exceeds_gap_limits(self, X, W, lam, max_change, max_entry):
         """Whether the exact contact gaps at the trial state W break the limits of
-        ``gap_step_scale`` against those at X (``penalty_laws.exceeds_gap_limits``, the
+        ``gap_step_scale`` against those at X (``penalty_laws.gap_limit_margins``, the
         Terms' ``gaps_at``). It catches what the linearized limits cannot see: a minimum of
         the wires' distance that the step creates away from every closest point at X.
-        Collective."""
+        ``gap_violation`` keeps this rank's worst point, (margin, element pair, ḡ at X, ḡ at
+        W), None if it broke no limit. Collective."""
         self.assembler.evaluate(X, lam)
         view = self.assembler.view(W)
-        bad = [exceeds_gap_limits(*t.gaps_at(view), t.g_act, max_change, max_entry)
-               for t in self.terms if hasattr(t, "gaps_at")]  # every Term, no short cut
-        return bool(global_max(self.comm.tompi4py(), int(any(bad))))
+        self.gap_violation = None
+        for t in self.terms:  # every Term, no short cut: gaps_at evaluates on every rank
+            if not hasattr(t, "gaps_at"):
+                continue
+            pairs, before, after = t.gaps_at(view)
+            margin = gap_limit_margins(before, after, t.g_act, max_change, max_entry)
+            k = int(np.argmin(margin)) if margin.size else -1
+            if k >= 0 and margin[k] < 0.0 and (self.gap_violation is None
+                                                or margin[k] < self.gap_violation[0]):
+                self.gap_violation = (float(margin[k]), tuple(int(e) for e in pairs[k]),
+                                      float(before[k]), float(after[k]))
+        return bool(global_max(self.comm.tompi4py(), int(self.gap_violation is not None)))
 
     def step_warnings(self):
         return [w for ws in self._each("step_warnings") for w in ws]

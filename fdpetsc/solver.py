@@ -219,8 +219,11 @@ class LoadStepper:
             snes.setLineSearchPreCheck(self._limit_increment)
             self._trial = self.assembler.U.duplicate()
         self.limited_iterations = 0
-        # (linearized, final) scale of the last limited step (``_scale_to_limits``)
+        # (linearized, final) scale of the last limited step (``_scale_to_limits``), and the
+        # scale and this rank's worst exact gap (``Problem.gap_violation``) of its first
+        # trial when the exact gaps halved it (None if they did not)
         self.step_scales = (1.0, 1.0)
+        self.gap_violation = None
         snes.setFromOptions()
         snes.setConvergenceHistory(length=settings.max_iterations + 1, reset=True)
         self.snes = snes
@@ -318,12 +321,15 @@ class LoadStepper:
         a new minimum 40 µm away on both wires, 1.2 µm inside the other wire, and Newton
         cycled. A point the linearized scale put exactly at its limit may lie nanometres past
         it and halve the step once more; with twice the limits that step cycled again."""
-        for _ in range(EXACT_GAP_HALVINGS):
+        self.gap_violation = None
+        for k in range(EXACT_GAP_HALVINGS):
             self._trial.waxpy(scale, Y, X)
             if not self.problem.exceeds_gap_limits(X, self._trial, self._lam_target,
                                                    self.s.max_gap_change,
                                                    self.s.max_range_entry):
                 break
+            if k == 0:
+                self.gap_violation = (scale, self.problem.gap_violation)
             scale *= 0.5
         return scale
 

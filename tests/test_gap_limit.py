@@ -164,7 +164,8 @@ def test_precheck_limits_the_increment_newton_takes(tmp_path, monkeypatch):
 def test_step_is_halved_until_its_exact_gaps_keep_the_limits(tmp_path):
     """Given the whole of a large increment, the first halving whose exact gaps keep the
     limits is returned, and twice it does not; the linearized scale of the same increment
-    keeps them too."""
+    keeps them too. The point named as the worst of the whole step has that gap there, and
+    its margin is its distance to its limit."""
     from fdpetsc.solver import EXACT_GAP_HALVINGS
 
     problem, stepper, U, dX = limited_stepper(tmp_path, max_gap_change=0.002,
@@ -176,9 +177,20 @@ def test_step_is_halved_until_its_exact_gaps_keep_the_limits(tmp_path):
         return problem.exceeds_gap_limits(U, W, 1.0, 0.002, 0.1)
 
     s = stepper._halve_to_exact_gaps(U, dX, 1.0)
+    scale, (margin, pair, before, after) = stepper.gap_violation  # of the first trial
     assert 2.0 ** -EXACT_GAP_HALVINGS < s < 1.0 and s == 2.0 ** round(np.log2(s))
     assert not exceeds(s) and exceeds(2.0 * s)
     assert not exceeds(problem.gap_step_scale(U, dX, 1.0, 0.002, 0.1))
+    # the worst point of the whole step, as fdpetsc diagnose names it: its gap there
+    W = U.copy()
+    W.axpy(1.0, dX)
+    problem.assembler.evaluate(W, 1.0)
+    b2b = problem.terms[1]
+    row = np.flatnonzero((b2b._evaluated == pair).all(axis=1))
+    assert scale == 1.0 and margin < 0.0 and row.size == 1
+    assert b2b._last.gap[row[0]] == pytest.approx(after, abs=1e-12)
+    floor = before - 0.002 if before <= b2b.g_act else 0.9 * b2b.g_act
+    assert margin == pytest.approx(after - floor, abs=1e-12)
 
 
 def test_entry_limit_needs_a_law_with_a_force_range(tmp_path):

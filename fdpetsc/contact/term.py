@@ -294,17 +294,17 @@ class BeamToBeamContact:
         return res.gap[ok], np.einsum("ij,ij->i", res.normal_next[ok], d1 - d2)
 
     def gaps_at(self, view):
-        """(ḡ at the last evaluated state, ḡ at the state ``view``) of the contact points of
-        the last evaluation's rows at ``view`` (``pairs.earlier_gaps``; +inf: no point). The
-        warm starts stay those of the last evaluation: ``view`` is a trial state, not the
-        next iterate."""
+        """(element pairs, ḡ at the last evaluated state, ḡ at the state ``view``) of the
+        contact points of the last evaluation's rows at ``view`` (``pairs.earlier_gaps``;
+        +inf: no point). The warm starts stay those of the last evaluation: ``view`` is a
+        trial state, not the next iterate."""
         if self._evaluation is None:
-            return np.zeros(0), np.zeros(0)
+            return np.zeros((0, 2), dtype=np.int64), np.zeros(0), np.zeros(0)
         start = self._start.copy()
         trial = self._evaluate(view, self._evaluated, self._lam, self.s.history_normal)
         self._start = start
-        return contact_pairs.earlier_gaps(self._evaluation, trial, self.l_e, self.radius,
-                                          self.wire)
+        return (self._evaluated, *contact_pairs.earlier_gaps(
+            self._evaluation, trial, self.l_e, self.radius, self.wire))
 
     def accept_step(self, view):
         """Histories and figures of the converged state, from every candidate."""
