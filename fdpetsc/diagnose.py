@@ -19,7 +19,7 @@ s mm along the wire).
 import numpy as np
 
 from fdpetsc.contact.pairs import STATUS_NAMES
-from fdpetsc.residual_report import describe, largest_residuals, node_arc_lengths
+from fdpetsc.residual_report import describe, element_starts, largest_residuals, node_arc_lengths
 
 # Rows listed: those with ḡ below this multiple of g_act (+ 1 µm), converged or found outside
 # their elements: the contact points in or near the force range, and those an iterate may
@@ -100,8 +100,7 @@ def report(problem, recorder, U, lam, near=(), count=3):
     if mpi.Get_rank() != 0:
         return []
     l_e = model.kinematics.l_e
-    start = np.cumsum(l_e) - l_e
-    start -= start[layout.elem_offset[:-1]][layout.elem_wire]
+    start = element_starts(layout, l_e)
     names = model.wire_names
 
     def where(e, xi):

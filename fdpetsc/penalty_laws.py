@@ -73,11 +73,6 @@ def gap_limit_margins(before, after, g_act, max_change, max_entry):
     return np.where(np.isinf(after), np.inf, margin)
 
 
-def exceeds_gap_limits(before, after, g_act, max_change, max_entry):
-    """Whether any exact gap of a trial state breaks the step limits (``gap_limit_margins``)."""
-    return bool(np.any(gap_limit_margins(before, after, g_act, max_change, max_entry) < 0.0))
-
-
 def entry_scale(gap, dgap, g_act, fraction):
     """The largest s ∈ (0, 1] for which no contact point outside the force range (g > g_act)
     enters it deeper than ``fraction`` of the range in the (linearized) change s Δg:

@@ -214,18 +214,17 @@ class Problem:
         W), None if it broke no limit. Collective."""
         self.assembler.evaluate(X, lam)
         view = self.assembler.view(W)
-        self.gap_violation = None
+        broken = []
         for t in self.terms:  # every Term, no short cut: gaps_at evaluates on every rank
-            if not hasattr(t, "gaps_at"):
-                continue
-            pairs, before, after = t.gaps_at(view)
-            margin = gap_limit_margins(before, after, t.g_act, max_change, max_entry)
-            k = int(np.argmin(margin)) if margin.size else -1
-            if k >= 0 and margin[k] < 0.0 and (self.gap_violation is None
-                                                or margin[k] < self.gap_violation[0]):
-                self.gap_violation = (float(margin[k]), tuple(int(e) for e in pairs[k]),
-                                      float(before[k]), float(after[k]))
-        return bool(global_max(self.comm.tompi4py(), int(self.gap_violation is not None)))
+            if hasattr(t, "gaps_at"):
+                pairs, before, after = t.gaps_at(view)
+                margin = gap_limit_margins(before, after, t.g_act, max_change, max_entry)
+                if margin.size and margin.min() < 0.0:
+                    k = int(np.argmin(margin))
+                    broken.append((float(margin[k]), tuple(int(e) for e in pairs[k]),
+                                   float(before[k]), float(after[k])))
+        self.gap_violation = min(broken) if broken else None
+        return bool(global_max(self.comm.tompi4py(), int(bool(broken))))
 
     def step_warnings(self):
         return [w for ws in self._each("step_warnings") for w in ws]

@@ -19,10 +19,15 @@ class NodeResidual:
     terms: dict  # Term name → |r_T,node|
 
 
+def element_starts(layout, l_e):
+    """s at which every element starts along its wire (reference arc length)."""
+    start = np.cumsum(l_e) - l_e
+    return start - start[layout.elem_offset[:-1]][layout.elem_wire]
+
+
 def node_arc_lengths(layout, l_e):
     """s of every node along its wire: end nodes at the element ends, middle nodes halfway."""
-    start = np.cumsum(l_e) - l_e
-    start -= start[layout.elem_offset[:-1]][layout.elem_wire]
+    start = element_starts(layout, l_e)
     s = np.empty(layout.n_nodes)
     s[layout.elements[:, 0]] = start
     s[layout.elements[:, 1]] = start + l_e

@@ -6,7 +6,7 @@ both limits in a run (same solution, scaled iterations)."""
 import numpy as np
 import pytest
 
-from fdpetsc.penalty_laws import entry_scale, exceeds_gap_limits, largest_gap_change
+from fdpetsc.penalty_laws import entry_scale, gap_limit_margins, largest_gap_change
 
 from tests.conftest import end_treatment_scene, read_monitors, read_run, run_inprocess, write_scene
 
@@ -113,19 +113,17 @@ def test_step_scale_stops_entering_points_at_the_floor(tmp_path):
 
 def test_exact_gap_limits_closed_form():
     """g_act = 3, max_change 1, fraction 0.1: a point in range (g ≤ 3) may close by 1, one
-    outside or new (+inf) may reach 2.7; +inf after (no point) never breaks a limit."""
+    outside or new (+inf) may reach 2.7; the margin is the distance to that floor, +inf
+    where no point is left (and for every point without limits)."""
     before = np.array([2.0, 3.0, 5.0, np.inf, 1.0])
-    ok = np.array([1.0, 2.0, 2.7, 2.7, np.inf])
-    assert not exceeds_gap_limits(before, ok, 3.0, 1.0, 0.1)
-    for i, bad in enumerate([0.99, 1.99, 2.69, 2.69]):
-        after = ok.copy()
-        after[i] = bad
-        assert exceeds_gap_limits(before, after, 3.0, 1.0, 0.1)
+    after = np.array([0.5, 2.5, 2.6, 2.8, np.inf])
+    np.testing.assert_allclose(gap_limit_margins(before, after, 3.0, 1.0, 0.1),
+                               [-0.5, 0.5, -0.1, 0.1, np.inf], rtol=0, atol=1e-14)
     # without the entry limit an outside point may close to g_act − max_change
-    assert not exceeds_gap_limits(before[2:4], [2.0, 2.0], 3.0, 1.0, None)
-    assert exceeds_gap_limits(before[2:4], [2.0, 1.99], 3.0, 1.0, None)
+    np.testing.assert_allclose(gap_limit_margins(before[2:4], [2.0, 1.5], 3.0, 1.0, None),
+                               [0.0, -0.5], rtol=0, atol=1e-14)
     # without the change limit only entering points count
-    assert not exceeds_gap_limits(before[:2], [-5.0, -5.0], 3.0, None, 0.1)
+    assert np.all(gap_limit_margins(before[:2], [-5.0, -5.0], 3.0, None, 0.1) == np.inf)
 
 
 def limited_stepper(tmp_path, **limits):
