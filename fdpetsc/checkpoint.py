@@ -32,7 +32,11 @@ UNCOMPARED = ("title", "source", "base_dir")
 # Compared, but a restart may change it: the load-step controller and Newton's settings decide
 # how the same problem is solved (a run that stalled continues with smaller increments or
 # tighter limits), not which problem.
-RESTART_MAY_CHANGE = ("solver",)
+# Line contact has a digest of its own and may be added (or changed) by a restart too: a
+# run whose point contact stalls where wires lie along each other continues with it (the
+# beam-to-beam contact's stats record from which step, ``line_contact_since_step``).
+LINE_CONTACT = "contact.beam_to_beam.line_contact"
+RESTART_MAY_CHANGE = ("solver", LINE_CONTACT)
 _JSON = "_json"
 
 
@@ -68,9 +72,16 @@ def scene_digest(scene):
         value = _plain(getattr(scene, f.name))
         if f.name == "output":
             value.pop("dir")
-        text = json.dumps(value, sort_keys=True)
-        out[f.name] = hashlib.sha256(text.encode()).hexdigest()
+        if f.name == "contact" and value.get("beam_to_beam"):
+            line = value["beam_to_beam"].pop("line_contact", None)
+            if line is not None:
+                out[LINE_CONTACT] = _sha(line)
+        out[f.name] = _sha(value)
     return out
+
+
+def _sha(value):
+    return hashlib.sha256(json.dumps(value, sort_keys=True).encode()).hexdigest()
 
 
 def _write(group, tree):
@@ -141,7 +152,8 @@ def _load(out_dir, scene, term_names):
     if refused:
         raise CheckpointError(f"{path} belongs to a different scene: section(s) "
                               f"{', '.join(refused)} changed since it was written (a restart "
-                              "continues the same scene, only `solver` may change; run without "
+                              "continues the same scene, only `solver` and "
+                              "`contact.beam_to_beam.line_contact` may change; run without "
                               "--restart to start over)")
     tree["changed_sections"] = changed
     if list(tree["problem"]["term_names"]) != list(term_names):

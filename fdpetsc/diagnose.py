@@ -37,19 +37,24 @@ class IterateRecorder:
         self.iterates = []
 
     def __call__(self, snes, it, norm):
-        rows = None
+        rows = line_rows = None
         last = None if self.contact is None else self.contact.last_evaluation()
         if last is not None:
-            pairs, out = last
+            pairs, out, wp, line = last
             res = out.result
             reach = LISTED_GAP_FACTOR * self.contact.g_act + 1e-3
             keep = np.flatnonzero(np.isfinite(res.gap) & (res.gap <= reach))
             rows = dict(pair=pairs[keep], geometry=out.geometry[keep], status=res.status[keep],
                         xi=res.xi[keep], eta=res.eta[keep], gap=res.gap[keep],
-                        force=res.force[keep])
+                        force=res.force[keep] * wp[keep])
+            if line is not None:
+                i, j = np.nonzero(line.held & (line.weight > 0.0) & (line.gap <= reach))
+                line_rows = dict(pair=pairs[i], point=j, xi=self.contact.line.xi[j],
+                                 eta=line.eta[i, j], gap=line.gap[i, j],
+                                 weight=line.weight[i, j], force=line.line_force[i, j])
         limited = it > 0  # iterate 0 follows the predictor
         self.iterates.append(dict(
-            it=it, norm=float(norm), rows=rows,
+            it=it, norm=float(norm), rows=rows, line_rows=line_rows,
             scales=self.stepper.step_scales if limited else (1.0, 1.0),
             violation=self.stepper.gap_violation if limited else None))
 
@@ -96,7 +101,8 @@ def report(problem, recorder, U, lam, near=(), count=3):
     near_el = np.unique(np.concatenate([on - 1, on, on + 1]))
     near_el = near_el[(near_el >= 0) & (near_el < layout.n_elements)]
     near_el = near_el[np.isin(layout.elem_wire[near_el], layout.elem_wire[on])]
-    gathered = mpi.gather([(it["rows"], it["violation"]) for it in recorder.iterates], root=0)
+    gathered = mpi.gather([(it["rows"], it["violation"], it["line_rows"])
+                           for it in recorder.iterates], root=0)
     if mpi.Get_rank() != 0:
         return []
     l_e = model.kinematics.l_e
@@ -118,18 +124,35 @@ def report(problem, recorder, U, lam, near=(), count=3):
             lines.append(f"    exact gaps at scale {scale:.4g}: pair ({e1}, {e2}) ḡ "
                          f"{1e3 * before:+.4f} → {1e3 * after:+.4f} µm, {-1e3 * margin:.4f} µm "
                          "past its limit")
-        parts = [g[k][0] for g in gathered if g[k][0] is not None and g[k][0]["pair"].size]
-        if not parts:
-            continue
-        rows = {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
-        sel = np.flatnonzero(np.isin(rows["geometry"], near_el).any(axis=1)
-                             | np.isin(rows["pair"], near_el).any(axis=1))
-        for i in sel[np.lexsort((rows["pair"][sel, 1], rows["pair"][sel, 0]))]:
-            (e1, e2), (g1, g2) = rows["pair"][i], rows["geometry"][i]
-            status = STATUS_NAMES.get(int(rows["status"][i]), str(rows["status"][i]))
-            lines.append(
-                f"    pair ({e1}, {e2}) point on ({g1}, {g2}) {where(g1, rows['xi'][i])} / "
-                f"{where(g2, rows['eta'][i])}  {status:<13s} ξ {rows['xi'][i]:+.4f}  "
-                f"η {rows['eta'][i]:+.4f}  ḡ {1e3 * rows['gap'][i]:+.4f} µm  "
-                f"f_c {rows['force'][i] + 0.0:.7g} N")
+        rows = _merged([g[k][0] for g in gathered])
+        if rows is not None:
+            sel = np.flatnonzero(np.isin(rows["geometry"], near_el).any(axis=1)
+                                 | np.isin(rows["pair"], near_el).any(axis=1))
+            for i in sel[np.lexsort((rows["pair"][sel, 1], rows["pair"][sel, 0]))]:
+                (e1, e2), (g1, g2) = rows["pair"][i], rows["geometry"][i]
+                status = STATUS_NAMES.get(int(rows["status"][i]), str(rows["status"][i]))
+                lines.append(
+                    f"    pair ({e1}, {e2}) point on ({g1}, {g2}) {where(g1, rows['xi'][i])} / "
+                    f"{where(g2, rows['eta'][i])}  {status:<13s} ξ {rows['xi'][i]:+.4f}  "
+                    f"η {rows['eta'][i]:+.4f}  ḡ {1e3 * rows['gap'][i]:+.4f} µm  "
+                    f"f_c {rows['force'][i] + 0.0:.7g} N")
+        rows = _merged([g[k][2] for g in gathered])
+        if rows is not None:
+            sel = np.flatnonzero(np.isin(rows["pair"], near_el).any(axis=1))
+            for i in sel[np.lexsort((rows["point"][sel], rows["pair"][sel, 1],
+                                     rows["pair"][sel, 0]))]:
+                e1, e2 = rows["pair"][i]
+                lines.append(
+                    f"    line ({e1}, {e2}) Gauss point {rows['point'][i]} "
+                    f"{where(e1, rows['xi'][i])} / {where(e2, rows['eta'][i])}  "
+                    f"η {rows['eta'][i]:+.4f}  ḡ {1e3 * rows['gap'][i]:+.4f} µm  "
+                    f"w_l {rows['weight'][i]:.3f}  q {rows['force'][i] + 0.0:.7g} N/mm")
     return lines
+
+
+def _merged(parts):
+    """The rows of every rank in one dict, None when there are none."""
+    parts = [p for p in parts if p is not None and p["pair"].size]
+    if not parts:
+        return None
+    return {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}

@@ -240,6 +240,10 @@ def run(scene_path, out=None, restart=False):
             stepper.dlam = min(stepper.dlam, scene.solver.max_step)
             _say("the solver settings differ from those of the checkpoint's run: continuing "
                  "with this scene's (the next Δλ at most its max_step)")
+        if checkpoint.LINE_CONTACT in saved["changed_sections"]:
+            problem.line_contact_changed(stepper.steps_done)
+            _say("the line contact settings differ from those of the checkpoint's run: "
+                 f"continuing with this scene's from step {stepper.steps_done}")
         _say(f"restarted from step {stepper.steps_done} at λ = {stepper.lam:.6f} (checkpoint "
              f"written on {saved['ranks']} rank(s)); next Δλ = {stepper.dlam:.3e}")
         output.write_summary(_run_summary(scene, model, problem, stepper, "running", checks))

@@ -381,6 +381,12 @@ class Problem:
                 "term_names": self.term_names, "terms": terms,
                 "timers": dict(self.timers.seconds), "wall_total": self.timers.summary()["total"]}
 
+    def line_contact_changed(self, step):
+        """A restart at ``step`` added or changed line contact (``checkpoint.LINE_CONTACT``)."""
+        for t in self.terms:
+            if hasattr(t, "line_contact_since"):
+                t.line_contact_since(step)
+
     def restore(self, state):
         """Continue from a ``checkpoint()`` state, on any number of ranks (every rank gets the
         whole state; each Term keeps its rows). The Jacobian is preallocated again for the

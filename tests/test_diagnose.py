@@ -86,3 +86,23 @@ def test_two_ranks_report_what_one_does(tmp_path, capsys):
     last = [pair_lines(out)[-1] for out in (one, two.stdout)]
     f = [float(re.search(r"f_c ([-+0-9.e]+) N", line).group(1)) for line in last]
     assert "active" in last[0] and f[1] == pytest.approx(f[0], rel=1e-6)
+
+
+def test_line_contact_points_are_listed_with_their_closed_form_load(tmp_path, capsys):
+    """Parallel wires held with a uniform overlap δ (tests/contact/test_line_term.py): no
+    point contact, and every Gauss point of the elements around a's middle is listed with
+    ḡ = −δ and the line load q = c ε_p δ / l_a (l_a = 0.4)."""
+    from tests.contact.test_line_term import LINE
+
+    delta = 0.01
+    scene = crossing_beams(2 * R - delta, angle_deg=0.0, out=str(tmp_path / "out"))
+    scene["contact"]["beam_to_beam"]["line_contact"] = LINE
+    code, out = diagnose(capsys, write_scene(tmp_path, scene), "--near", "a@1.0")
+    assert code == 0 and not [line for line in pair_lines(out) if "active" in line]
+    lines = [line for line in out.splitlines() if line.startswith("    line (")]
+    assert len(lines) >= 2 * LINE["gauss_points"]
+    for line in lines:
+        assert float(re.search(r"ḡ ([-+0-9.]+) µm", line).group(1)) == pytest.approx(
+            -1e3 * delta, abs=1e-4)
+        assert float(re.search(r"q ([-+0-9.e]+) N/mm", line).group(1)) == pytest.approx(
+            EPS * delta / 0.4, rel=1e-6)

@@ -30,6 +30,7 @@ import fdpetsc
 from fdpetsc.cli import mpirun_command
 from tests.conftest import ROOT, read_monitors, read_run, run_cli, run_inprocess, write_scene
 from tests.contact.test_contact_term import R as CONTACT_R, crossing_beams
+from tests.contact.test_line_term import alongside
 from tests.surface.test_tube_term import ring_scene
 
 EI = 1.0
@@ -204,9 +205,15 @@ def _restart_inprocess(path, out):
 
 # The cantilever is killed after its cut: the next Δλ (3/32, not the initial 1/8) and the cut
 # count must carry over.
+def wires_alongside():
+    s = alongside(2 * CONTACT_R)
+    s["solver"].update(steps=4, max_step=0.25)
+    return s
+
+
 @pytest.mark.parametrize("scene, after_step", [(cantilever, 6), (pressed_beams, 2),
-                                               (ring_in_tube, 3)],
-                         ids=["cantilever", "contact", "tube"])
+                                               (ring_in_tube, 3), (wires_alongside, 2)],
+                         ids=["cantilever", "contact", "tube", "line_contact"])
 def test_killed_run_restarts_to_the_uninterrupted_result(tmp_path, scene, after_step, capsys):
     path = write_scene(tmp_path, scene())
     assert run_inprocess("run", path, tmp_path / "whole") == 0
@@ -305,6 +312,40 @@ def test_restart_may_change_the_solver_settings(tmp_path, capsys):
         assert rows[-1][key] == pytest.approx(ref_rows[-1][key], rel=1e-7, abs=1e-9)
 
 
+def test_restart_may_add_line_contact(tmp_path, capsys):
+    """Point contact alone stops where the pressed wires overlap alongside each other (5°,
+    tests/hard/test_near_parallel.py); the run continues from its checkpoint with line
+    contact added, keeping its steps, records from which step line contact applies, and
+    ends where a run with line contact from the start ends. Any other change of the contact
+    section is still refused."""
+    whole = tmp_path / "whole"
+    line = wires_alongside()
+    assert run_inprocess("run", write_scene(tmp_path, line, "line.yaml"), whole) == 0
+    point = wires_alongside()
+    del point["contact"]["beam_to_beam"]["line_contact"]
+    point["solver"]["max_cuts"] = 0  # the stall stops the run at once
+    out = tmp_path / "o"
+    assert run_inprocess("run", write_scene(tmp_path, point, "point.yaml"), out) == 1
+    kept = read_monitors(out)
+    step = read_run(out)["last_converged_step"]
+    assert 1 <= step < 4
+    other = wires_alongside()
+    other["contact"]["beam_to_beam"]["min_angle"] = 3.0
+    capsys.readouterr()
+    assert _restart_inprocess(write_scene(tmp_path, other, "other.yaml"), out) == 2
+    assert "section(s) contact changed" in capsys.readouterr().err
+    assert _restart_inprocess(write_scene(tmp_path, line, "line.yaml"), out) == 0
+    assert "line contact settings differ" in capsys.readouterr().out
+    rows = read_monitors(out)
+    assert rows[:len(kept)] == kept and rows[-1]["load_factor"] == 1.0
+    run = read_run(out)
+    assert run["contact"]["line_contact_since_step"] == step
+    assert read_run(whole)["contact"]["line_contact_since_step"] == 0
+    ref = read_monitors(whole)[-1]
+    for key in ("b_mid.z", "fa.z"):
+        assert rows[-1][key] == pytest.approx(ref[key], rel=1e-5, abs=1e-9)
+
+
 def test_restart_refusals(tmp_path, capsys):
     scene = cantilever()
     path = write_scene(tmp_path, scene)
@@ -379,9 +420,10 @@ def test_contact_state_survives_the_checkpoint(tmp_path):
     saved = checkpoint.read(os.path.join(out, "checkpoint.h5"))["problem"]
     fresh.restore(saved)
     old, new = problem.terms[-1], fresh.terms[-1]
-    assert old.name == "beam-to-beam contact" and old.hist_key.size >= 1
-    for key in ("pairs", "pattern_pairs", "hist_key", "hist_n", "hist_xi"):
-        np.testing.assert_array_equal(getattr(new, key), getattr(old, key), err_msg=key)
+    assert old.name == "beam-to-beam contact" and old.history.key.size >= 1
+    for key, value in old.checkpoint().items():
+        if key != "stats":
+            np.testing.assert_array_equal(new.checkpoint()[key], value, err_msg=key)
     assert new.stats == old.stats and new.stats["active_pairs_per_step"] == [1, 1, 1]
     np.testing.assert_array_equal(model2.kinematics.Qn, model.kinematics.Qn)
     np.testing.assert_array_equal(fresh.assembler.U.getArray(), problem.assembler.U.getArray())

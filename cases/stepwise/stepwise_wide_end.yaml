@@ -15,17 +15,20 @@
 # Relaxed only at λ = 1 (stabilization.relax: final): by λ = 0.128 the relaxation repeats
 # after every step no longer converged even for 2 % less damping (the tangent without the
 # viscous term had negative eigenvalues, non-axisymmetric modes), so the intermediate states
-# keep the drag of their own step (1–3e-2 N); easy_iterations 20 lets Δλ grow again after
-# the 13–25-iteration steps this takes.
+# keep the drag of their own step (1–3e-2 N); easy_iterations 20 (25 from step 94) lets Δλ
+# grow again after the 13–25-iteration steps this takes.
 # path_rtol 0.05: at λ = 0.1497 (step 49) every increment cycled with |R| ≈ 1e-4–1e-3 N at
 # a 21° crossing next to a node, where the distance of the two wires has two minima 9 µm
 # apart, 15 nm apart in gap, each existing in every other Newton iterate (point contact is
 # ill-posed there; line contact would be the remedy); with 0.01 (≈ 2e-3 N) the run went on
 # to λ = 0.2349 (step 84); from step 86, 0.05 (≈ 1e-2 N, the drag the states keep anyway).
 # The steps before λ = 1 converge to it, the last to rtol.
-# Status: not yet run to λ = 1 (docs/validation.md): at λ = 0.2351 (step 86) every
-# increment fails where two wires lying along each other (20° crossings of the banded
-# rings) are driven into each other by every Newton step; it continues from its checkpoint
+# line_contact from step 87 (a restart may add it): at λ = 0.2351 (step 86) every increment
+# failed where two wires lying along each other (20° crossings of the banded rings) were
+# driven into each other by every Newton step, a point contact with no stiffness in the
+# flat valley of their distance. Line contact below 20°, blended up to 30° (the braid's
+# crossings start at 42°), 16 Gauss points per element (≈ 12 µm apart).
+# Status: not yet run to λ = 1 (docs/validation.md); it continues from its checkpoint
 # with `fdpetsc run cases/stepwise/stepwise_wide_end.yaml --np 2 --restart`.
 title: stepwise compression (PED, braiding angle 137.6°, held at its wide end)
 braid:
@@ -47,7 +50,8 @@ couplings:
   - {type: positional, pairs: coinciding_wire_ends, penalty: 1.0e3, tolerance: 0.05}
 contact:
   beam_to_beam: {penalty: {start: 1, end: 8500}, candidates: opposite_families,
-                 law: linear_quadratic, regularization: 0.003}
+                 law: linear_quadratic, regularization: 0.003,
+                 line_contact: {shift_angles: [20, 30], gauss_points: 16}}
   beam_to_surface: {surface: tube, penalty: 100, law: linear_quadratic, regularization: 0.003}
 surfaces:
   tube:
@@ -74,7 +78,7 @@ solver:
   max_step: 0.01
   max_iterations: 30
   path_rtol: 0.05
-  easy_iterations: 20
+  easy_iterations: 25
   max_increment: 0.05
   max_gap_change: 0.003
   max_range_entry: 0.1

@@ -16,7 +16,10 @@ are the gradient of f = ½ |Δr|², so Newton uses the Hessian
 Gap and history normal. d_bb = |Δr|, n = Δr / d_bb,
 g_bb = d_bb − R1 − R2, and with a history normal n_prev the enhanced gap
 
-    ḡ = s d_bb − R1 − R2,   s = sign(n · n_prev)   (s = +1 without history or if n·n_prev = 0).
+    ḡ = s d_bb − R1 − R2,   s = sign(n · n_prev)   (s = +1 without history or if n·n_prev = 0),
+
+s = −1 only where the point is the history's (within HISTORY_REACH of its parameters) or
+the centerlines are closer than R1 + R2 (``signed_gap``).
 
 Penalty potential Π = Φ(ḡ); linear law (the paper's) Φ = ½ ε_p ⟨ḡ⟩², ⟨ḡ⟩ = min(ḡ, 0).
 
@@ -81,6 +84,12 @@ XI_NODE_TOL = 1e-9
 # point is only the start of the projection on the neighbour, whose converged minima are
 # genuine contact points wherever it started.
 NEAR_REACH = 1.0
+# A point within this of the history's point (in ξ and η) is the history's point
+# (``signed_gap``). Only a wire passed wholly through another within one step (d ≥ R1 + R2
+# already) needs it, and that happens where the wires cross at an angle, at one place. A
+# pair of wires bent around each other can have its normal turned by 90° 1.8 of the
+# parameter range away (the full PED at λ = 0.2379).
+HISTORY_REACH = 0.5
 # Points of two pairs on the same two wires closer than this fraction of the element
 # length on both wires are the same point (``pairs.evaluate_element_pairs``, which also
 # takes points within R1 + R2 for one contact).
@@ -165,7 +174,12 @@ def project(xt1, l1, xt2, l2, xi0, eta0):
 
     Start points, in order: the given (ξ0, η0) if both are finite (warm start, e.g. the last
     step's CPP), the chords' closest points, the midpoints (0, 0), then the other
-    combinations of {−1, 0, 1}². The first converged start wins. Returns (ξ, η, code,
+    combinations of {−1, 0, 1}². The first start converging inside both elements wins, else
+    the first converged one (outside them): a warm start that converges to a stationary
+    point outside the elements keeps it from one iterate to the next, while a minimum
+    inside them, which the next start would find, goes unseen (the full PED at λ = 0.2379:
+    ξ, η = −2.09, 2.17 from the warm start, 0.38, −0.24 inside, found only when the
+    neighbouring pair handed it over, in every other iterate). Returns (ξ, η, code,
     total Newton iterations); when none converges, (ξ, η) is the chord start point and the
     code is DEGENERATE if any start failed the det test, else OUTSIDE if any left the box,
     else NOT_CONVERGED.
@@ -189,13 +203,20 @@ def project(xt1, l1, xt2, l2, xi0, eta0):
     total = 0
     seen_degenerate = False
     seen_outside = False
+    found = False
+    xf, ef = 0.0, 0.0
     for i in range(k):
         xi, eta, code, its = _newton(xt1, l1, xt2, l2, starts[i, 0], starts[i, 1], dscale)
         total += its
         if code == STATUS_ACTIVE:
-            return xi, eta, STATUS_ACTIVE, total
+            if abs(xi) <= 1.0 + XI_NODE_TOL and abs(eta) <= 1.0 + XI_NODE_TOL:
+                return xi, eta, STATUS_ACTIVE, total
+            if not found:
+                found, xf, ef = True, xi, eta
         seen_degenerate |= code == STATUS_DEGENERATE
         seen_outside |= code == STATUS_OUTSIDE
+    if found:
+        return xf, ef, STATUS_ACTIVE, total
     if seen_degenerate:
         code = STATUS_DEGENERATE
     elif seen_outside:
@@ -216,7 +237,33 @@ def owns(xi, closed):
 
 
 @nb.njit(cache=True)
-def _pair_state(xt1, l1, xt2, l2, R1, R2, n_prev, use_prev, law, params, xi0, eta0,
+def signed_gap(dr, R1, R2, n_prev, use_prev, at_history, dscale):
+    """(ḡ, n, s, whether n exists) of the offset Δr of two centerline points: n = Δr / d
+    (zero for d ≤ dscale), s = sign(n · n_prev) with a history (use_prev), else +1, and
+    ḡ = s d − R1 − R2. Unless the point is that of the history (``at_history``), s = −1
+    needs d < R1 + R2: a normal opposite to n_prev farther apart means that n_prev was
+    taken at another point (the full PED at λ = 0.2379: a minimum found inside the
+    elements of a pair whose history point lay 1.8 of the parameter range away, its
+    centerlines 41.5 µm apart, got ḡ = −71.5 µm and 32 N)."""
+    d = np.sqrt(_dot(dr, dr))
+    n = np.zeros(3)
+    if d > dscale:
+        n = dr / d
+    s = 1.0
+    if use_prev and _dot(n, n_prev) < 0.0 and (at_history or d < R1 + R2):
+        s = -1.0
+    return s * d - R1 - R2, n, s, d > dscale
+
+
+@nb.njit(cache=True)
+def at_point(p, p_hist):
+    """Whether the parameter p is within HISTORY_REACH of the history's p_hist (true when
+    that is unknown, NaN)."""
+    return not np.isfinite(p_hist) or abs(p - p_hist) <= HISTORY_REACH
+
+
+@nb.njit(cache=True)
+def _pair_state(xt1, l1, xt2, l2, R1, R2, n_prev, use_prev, hist, law, params, xi0, eta0,
                 closed1, closed2, scal, vec):
     """Projection, gap, status and law values of one pair, written to its scal/vec rows.
 
@@ -225,17 +272,11 @@ def _pair_state(xt1, l1, xt2, l2, R1, R2, n_prev, use_prev, law, params, xi0, et
     xi, eta, status, its = project(xt1, l1, xt2, l2, xi0, eta0)
     r1 = evaluate(xt1, l1, xi)[0]
     r2 = evaluate(xt2, l2, eta)[0]
-    dr = r1 - r2
-    d = np.sqrt(_dot(dr, dr))
-    n = np.zeros(3)
-    if d > D_REL_TOL * (l1 + l2):
-        n = dr / d
-    elif status == STATUS_ACTIVE:
+    g, n, s, has_normal = signed_gap(r1 - r2, R1, R2, n_prev, use_prev,
+                                     at_point(xi, hist[0]) and at_point(eta, hist[1]),
+                                     D_REL_TOL * (l1 + l2))
+    if status == STATUS_ACTIVE and not has_normal:
         status = STATUS_DEGENERATE
-    s = 1.0
-    if use_prev and _dot(n, n_prev) < 0.0:
-        s = -1.0
-    g = s * d - R1 - R2
     if status == STATUS_ACTIVE:
         if not (owns(xi, closed1) and owns(eta, closed2)):
             near = abs(xi) <= 1.0 + NEAR_REACH and abs(eta) <= 1.0 + NEAR_REACH
@@ -262,8 +303,12 @@ def _pair_state(xt1, l1, xt2, l2, R1, R2, n_prev, use_prev, law, params, xi0, et
 
 
 @nb.njit(cache=True)
-def _residual_tangent(xt1, l1, xt2, l2, xi, eta, s, dphi, ddphi, res, tan):
-    """r_c = Φ' s Gᵀn and K_c = Φ'' GᵀnnᵀG + Φ' s (GᵀPG − BᵀH⁻¹B)/d (module docstring)."""
+def residual_tangent(xt1, l1, xt2, l2, xi, eta, s, dphi, ddphi, res, tan, xi_fixed):
+    """r_c = Φ' s Gᵀn and K_c = Φ'' GᵀnnᵀG + Φ' s (GᵀPG − BᵀH⁻¹B)/d (module docstring).
+
+    With ``xi_fixed`` ξ is a material point of beam 1 (a Gauss point of line contact,
+    ``_line_kernels``) and only η is projected: p = −Δr · r2,η = 0 alone, so H⁻¹ keeps only
+    1/H_22 and B only B_2."""
     r1, r1x, r1xx = evaluate(xt1, l1, xi)
     r2, r2x, r2xx = evaluate(xt2, l2, eta)
     dr = r1 - r2
@@ -282,10 +327,13 @@ def _residual_tangent(xt1, l1, xt2, l2, xi, eta, s, dphi, ddphi, res, tan):
     h11 = _dot(r1x, r1x) + _dot(dr, r1xx)
     h12 = -_dot(r1x, r2x)
     h22 = _dot(r2x, r2x) - _dot(dr, r2xx)
-    det = h11 * h22 - h12 * h12
-    i11 = h22 / det
-    i12 = -h12 / det
-    i22 = h11 / det
+    if xi_fixed:
+        i11, i12, i22 = 0.0, 0.0, 1.0 / h22
+    else:
+        det = h11 * h22 - h12 * h12
+        i11 = h22 / det
+        i12 = -h12 / det
+        i22 = h11 / det
     dd = np.empty(24)
     B1 = np.empty(24)
     B2 = np.empty(24)
@@ -316,12 +364,13 @@ def _residual_tangent(xt1, l1, xt2, l2, xi, eta, s, dphi, ddphi, res, tan):
 
 
 @nb.njit(cache=True)
-def pair_states_kernel(xt1, l1, xt2, l2, R1, R2, n_prev, use_prev, law, params,
+def pair_states_kernel(xt1, l1, xt2, l2, R1, R2, n_prev, use_prev, hist, law, params,
                        xi0, eta0, closed1, closed2, scal, vec):
     """``_pair_state`` for m pairs; all arrays have the pair index first."""
     for i in range(xt1.shape[0]):
         _pair_state(xt1[i], l1[i], xt2[i], l2[i], R1[i], R2[i], n_prev[i], use_prev[i],
-                    law, params, xi0[i], eta0[i], closed1[i], closed2[i], scal[i], vec[i])
+                    hist[i], law, params, xi0[i], eta0[i], closed1[i], closed2[i], scal[i],
+                    vec[i])
 
 
 @nb.njit(cache=True)
@@ -356,5 +405,5 @@ def residual_tangent_kernel(xt1, l1, xt2, l2, scal, active, res, tan):
     """
     for k in range(active.shape[0]):
         i = active[k]
-        _residual_tangent(xt1[i], l1[i], xt2[i], l2[i], scal[i, 1], scal[i, 2],
-                          scal[i, 5], -scal[i, 3], scal[i, 8], res[k], tan[k])
+        residual_tangent(xt1[i], l1[i], xt2[i], l2[i], scal[i, 1], scal[i, 2],
+                         scal[i, 5], -scal[i, 3], scal[i, 8], res[k], tan[k], False)

@@ -80,8 +80,8 @@ def _per_pair(value, m, dtype):
 
 
 def evaluate_pairs(xt1, l1, xt2, l2, R1, R2, eps=None, *, n_prev=None, has_prev=None,
-                   use_history=False, xi0=None, eta0=None, closed1=False, closed2=False,
-                   law=LAW_LINEAR, params=None, min_angle=0.0):
+                   use_history=False, history_point=None, xi0=None, eta0=None, closed1=False,
+                   closed2=False, law=LAW_LINEAR, params=None, min_angle=0.0):
     """Evaluate m beam-to-beam point-contact pairs.
 
     Parameters
@@ -91,6 +91,9 @@ def evaluate_pairs(xt1, l1, xt2, l2, R1, R2, eps=None, *, n_prev=None, has_prev=
     eps : penalty parameter ε_p of the linear law (shorthand for ``params=[eps]``).
     n_prev : (m, 3) history normals n_prev (the previous ``normal_next``); has_prev (m,)
         bool marks pairs that have one. Used only when ``use_history`` is true.
+    history_point : (m, 2) (ξ, η) where each history normal was taken (NaN: unknown, the
+        normal applies wherever the point is); farther than ``_kernels.HISTORY_REACH``
+        from it a normal opposite to n_prev means a crossing only while d_bb < R1 + R2.
     xi0, eta0 : (m,) optional warm-start parameters (NaN = none) tried before the chords.
     closed1, closed2 : (m,) or scalar bool; true when the element is the last of its wire,
         which closes its ownership interval (see ``_kernels.XI_NODE_TOL``): a pair owns the
@@ -125,13 +128,15 @@ def evaluate_pairs(xt1, l1, xt2, l2, R1, R2, eps=None, *, n_prev=None, has_prev=
         use_prev = (np.ones(m, dtype=np.bool_) if has_prev is None
                     else _per_pair(has_prev, m, np.bool_))
     nan = np.nan
+    hist = (np.full((m, 2), nan) if history_point is None
+            else np.ascontiguousarray(history_point, dtype=np.float64).reshape(m, 2))
     l1 = _per_pair(l1, m, np.float64)
     l2 = _per_pair(l2, m, np.float64)
     scal = np.empty((m, 9))
     vec = np.empty((m, 12))
     _k.pair_states_kernel(
         xt1, l1, xt2, l2, _per_pair(R1, m, np.float64), _per_pair(R2, m, np.float64),
-        n_prev, use_prev, int(law), params,
+        n_prev, use_prev, hist, int(law), params,
         _per_pair(nan if xi0 is None else xi0, m, np.float64),
         _per_pair(nan if eta0 is None else eta0, m, np.float64),
         _per_pair(closed1, m, np.bool_), _per_pair(closed2, m, np.bool_), scal, vec)
@@ -238,8 +243,8 @@ def earlier_gaps(earlier, later, l_e, radius, wire):
 
 
 def evaluate_element_pairs(pairs, xt_of, l_e, radius, first, last, wire, *, n_prev=None,
-                           has_prev=None, start=None, use_history=False, law=LAW_LINEAR,
-                           params=None, min_angle=0.0):
+                           has_prev=None, history_point=None, start=None, use_history=False,
+                           law=LAW_LINEAR, params=None, min_angle=0.0):
     """``evaluate_pairs`` for element pairs of wires, with the point a pair's projection finds
     just outside its elements handed to the neighbouring elements.
 
@@ -269,20 +274,25 @@ def evaluate_element_pairs(pairs, xt_of, l_e, radius, first, last, wire, *, n_pr
     xt_of : callable, elements → (k, 12) centerlines.
     l_e, radius, first, last, wire : per-element arrays (reference length, contact radius,
         first / last element of its wire, wire id).
-    n_prev, has_prev, start : per-row history normal, whether it exists, and (m, 2) warm
-        start (NaN: none), as for ``evaluate_pairs``.
+    n_prev, has_prev, history_point, start : per-row history normal, whether it exists,
+        where it was taken (on the row's own elements; mapped to a neighbour's parameters
+        for a handed point) and (m, 2) warm start (NaN: none), as for ``evaluate_pairs``.
     """
     pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
     m = pairs.shape[0]
     e1, e2 = pairs[:, 0], pairs[:, 1]
     start = np.full((m, 2), np.nan) if start is None else np.asarray(start, float)
+    hist = (np.full((m, 2), np.nan) if history_point is None
+            else np.asarray(history_point, float).reshape(m, 2))
     law_kw = dict(law=law, params=params, min_angle=min_angle, use_history=use_history)
 
-    def run(rows, g1, g2, xi0, eta0):
+    def run(rows, g1, g2, xi0, eta0, shift=0.0):
+        """``shift``: (k, 2) offsets of the elements' parameters from the rows' own."""
         return evaluate_pairs(
             xt_of(g1), l_e[g1], xt_of(g2), l_e[g2], radius[g1], radius[g2],
             n_prev=None if n_prev is None else n_prev[rows],
             has_prev=None if has_prev is None else has_prev[rows],
+            history_point=hist[rows] - shift,
             xi0=xi0, eta0=eta0, closed1=last[g1], closed2=last[g2], **law_kw)
 
     res = run(np.arange(m), e1, e2, start[:, 0], start[:, 1])
@@ -330,7 +340,8 @@ def _hand_over(res, geometry, run, pairs, wkey, l_e, radius, first, last):
     rows, g1, g2 = rows[found], g1[found], g2[found]
     if not rows.size:
         return res
-    handed = run(rows, g1, g2, res.xi[rows] - 2.0 * s1[rows], res.eta[rows] - 2.0 * s2[rows])
+    shift = 2.0 * np.stack([s1[rows], s2[rows]], axis=1)
+    handed = run(rows, g1, g2, res.xi[rows] - shift[:, 0], res.eta[rows] - shift[:, 1], shift)
     take = _unheld(handed, res, wkey, rows, _same_contact_tol(g1, g2, l_e, radius))
     if take.size:
         res = _with_rows(res, rows[take], handed, take)

@@ -1,6 +1,9 @@
 """The beam-to-beam contact Term: penalty point contact at wire crossings, across ranks.
 
 Potential Π_c = Σ_pairs ½ ε_p(λ) ⟨ḡ⟩², ḡ = sign(n · n_prev) d_bb − R1 − R2 (``pairs``).
+With ``line_contact`` each pair also integrates the penalty along its first element
+(``line``), and its point contact is weighted by w_p(α) = 1 − w_l(α), α the angle between
+the wires at the closest point (line contact where they lie along each other).
 
 Search and ownership:
 - the centerlines of the elements are allgathered and every rank boxes all of them
@@ -43,6 +46,8 @@ from fdpetsc.beam import _hermite
 from fdpetsc.beam._hermite import CENTERLINE_DOFS
 from fdpetsc.contact import pairs as contact_pairs
 from fdpetsc.contact import search
+from fdpetsc.contact.history import PairHistory
+from fdpetsc.contact.line import LineRule, evaluate_line_pairs
 from fdpetsc.penalty_laws import activation_gap
 from fdpetsc.reductions import global_min
 
@@ -91,14 +96,24 @@ class BeamToBeamContact:
         self.g_act = activation_gap(settings.law, settings.regularization)
         self.pattern_reach = 2.0 * settings.search_margin + self.g_act
         self._ghosted = np.zeros(0, dtype=np.int64)  # elements whose DOFs ghost_dofs() gave
-        self.hist_key = np.zeros(0, dtype=np.int64)  # e1 * n_el + e2, sorted
-        self.hist_n = np.zeros((0, 3))
-        self.hist_xi = np.zeros((0, 2))
+        self.history = PairHistory({"n": ((3,), 0.0), "xi": ((2,), np.nan)})
+        lc = settings.line_contact
+        self.line = None if lc is None else LineRule.of(lc.gauss_points, lc.shift_angles,
+                                                        lc.penalty_factor)
+        n_gp = 0 if lc is None else lc.gauss_points
+        # per Gauss point of line contact: history normal, whether it has one, last η
+        self.line_history = PairHistory({"n": ((n_gp, 3), 0.0), "has": ((n_gp,), False),
+                                         "eta": ((n_gp,), np.nan)})
+        self._line_start = np.zeros((0, n_gp))  # each candidate's η warm starts
         self._evaluation = None  # ``pairs.ElementPairs`` of the last evaluation
+        self._line = None  # ``line.LineResult`` of the last evaluation (with line contact)
+        self._wp = np.zeros(0)  # point-contact weight w_p of each row of the last evaluation
         self.stats = {"candidate_pairs": 0, "active_pairs": 0, "degenerate_pairs": 0,
                       "not_converged_pairs": 0, "min_gap": None, "searches": 0, "re_solves": 0,
                       "pattern_pairs": 0, "pattern_growths": 0, "active_pairs_per_step": [],
-                      "degenerate_penetrating": 0, "degenerate_penetrating_steps": 0}
+                      "degenerate_penetrating": 0, "degenerate_penetrating_steps": 0,
+                      "line_active_points": 0,
+                      "line_contact_since_step": None if lc is None else 0}
         self._growths = 0  # in-step pattern growths on this rank since the last step
 
     @property
@@ -107,9 +122,12 @@ class BeamToBeamContact:
         return self._evaluation.result
 
     def last_evaluation(self):
-        """(the element pairs, their ``pairs.ElementPairs``) of the last evaluation, None
-        before the first (``fdpetsc.diagnose``)."""
-        return None if self._evaluation is None else (self._evaluated, self._evaluation)
+        """(the element pairs, their ``pairs.ElementPairs``, the point weights w_p, the
+        ``line.LineResult`` or None) of the last evaluation, None before the first
+        (``fdpetsc.diagnose``)."""
+        if self._evaluation is None:
+            return None
+        return self._evaluated, self._evaluation, self._wp, self._line
 
     # search --------------------------------------------------------------------------------
     def _xt(self, view, elements):
@@ -136,6 +154,7 @@ class BeamToBeamContact:
         order = np.argsort(self._key(pairs))
         self.pairs, self._slack = pairs[order], slack[order]
         self._start = self._history(self.pairs)[2]
+        self._line_start = self.line_history.lookup(self._key(self.pairs))[1]["eta"]
 
     def _key(self, p):
         return p[:, 0] * self.n_el + p[:, 1]
@@ -157,26 +176,26 @@ class BeamToBeamContact:
     def init_history(self, view):
         """History of candidates that have none, from the current converged state (called
         once the ghosts of new pairs are imported)."""
-        need = self.pairs[~np.isin(self._key(self.pairs), self.hist_key)]
+        keys = self._key(self.pairs)
+        need = self.pairs[~np.isin(keys, self.history.key)]
         if need.size:
             out = self._evaluate(view, need, 0.0, use_history=False)
             ok = _keeps_history(out.result)
-            self._store_history(need[ok], out.result.normal_next[ok], out.own[ok, 0],
-                                out.own[ok, 1])
+            self.history.store(self._key(need[ok]), n=out.result.normal_next[ok],
+                               xi=out.own[ok])
+        if self.line is not None:
+            need = self.pairs[~np.isin(keys, self.line_history.key)]
+            if need.size:
+                self._store_line_history(need, self._evaluate_line(view, need, 0.0, False))
 
-    def _store_history(self, p, n, xi, eta):
+    def _store_line_history(self, p, line):
+        """Each held Gauss point's normal and η become its history; the others keep theirs."""
         keys = self._key(p)
-        pos = np.searchsorted(self.hist_key, keys)
-        known = (pos < self.hist_key.size) & (self.hist_key[np.minimum(pos, self.hist_key.size - 1)] == keys) \
-            if self.hist_key.size else np.zeros(keys.size, bool)
-        self.hist_n[pos[known]] = n[known]
-        self.hist_xi[pos[known]] = np.stack([xi, eta], 1)[known]
-        if (~known).any():
-            k = np.concatenate([self.hist_key, keys[~known]])
-            order = np.argsort(k)
-            self.hist_key = k[order]
-            self.hist_n = np.concatenate([self.hist_n, n[~known]])[order]
-            self.hist_xi = np.concatenate([self.hist_xi, np.stack([xi, eta], 1)[~known]])[order]
+        _, old = self.line_history.lookup(keys)
+        held = line.held
+        self.line_history.store(
+            keys, n=np.where(held[:, :, None], line.normal_next, old["n"]),
+            has=held | old["has"], eta=np.where(held, line.eta, old["eta"]))
 
     def begin_step(self, view, lam):
         pairs, gap, self._xt_search = self._search(view, self.s.search_margin)
@@ -208,14 +227,8 @@ class BeamToBeamContact:
     def _history(self, p):
         """(has, n_prev, (ξ, η) start) of the pairs p: whether each has a history, its
         history normal (0 if none) and its last converged closest point (NaN if none)."""
-        keys = self._key(p)
-        if not self.hist_key.size:
-            return (np.zeros(keys.size, bool), np.zeros((keys.size, 3)),
-                    np.full((keys.size, 2), np.nan))
-        pos = np.minimum(np.searchsorted(self.hist_key, keys), self.hist_key.size - 1)
-        has = self.hist_key[pos] == keys
-        return (has, np.where(has[:, None], self.hist_n[pos], 0.0),
-                np.where(has[:, None], self.hist_xi[pos], np.nan))
+        has, rows = self.history.lookup(self._key(p))
+        return has, rows["n"], rows["xi"]
 
     def _evaluate(self, view, p, lam, use_history):
         """``ElementPairs`` of the candidates p (``pairs.evaluate_element_pairs``).
@@ -225,18 +238,57 @@ class BeamToBeamContact:
         drag moves its crossings by up to 0.8 of an element within one step (the full PED
         at λ = 0.148), and a start that far off converged to a stationary point outside
         the element while the crossing inside went unseen for an iteration."""
-        has, n_prev, _ = self._history(p)
+        has, n_prev, point = self._history(p)
         rows = np.searchsorted(self._key(self.pairs), self._key(p))
-        eps = self.s.penalty.at(lam)
-        law, params = ((contact_pairs.LAW_LINEAR, [eps]) if self.s.law == "linear" else
-                       (contact_pairs.LAW_LINEAR_QUADRATIC, [eps, self.s.regularization]))
+        law, params = self._law(lam)
         out = contact_pairs.evaluate_element_pairs(
             p, lambda elements: self._xt(view, elements), self.l_e, self.radius, self.first,
-            self.closed, self.wire, n_prev=n_prev, has_prev=has, start=self._start[rows],
+            self.closed, self.wire, n_prev=n_prev, has_prev=has, history_point=point,
+            start=self._start[rows],
             use_history=use_history, law=law, params=params,
             min_angle=np.radians(self.s.min_angle))
         self._start[rows] = out.own
         return out
+
+    def _law(self, lam):
+        eps = self.s.penalty.at(lam)
+        return ((contact_pairs.LAW_LINEAR, [eps]) if self.s.law == "linear" else
+                (contact_pairs.LAW_LINEAR_QUADRATIC, [eps, self.s.regularization]))
+
+    def _evaluate_line(self, view, p, lam, use_history):
+        """``line.LineResult`` of the candidates p, each Gauss point's projection starting
+        from its last η (as ``_evaluate``), with its own history normal."""
+        keys = self._key(p)
+        _, hist = self.line_history.lookup(keys)
+        rows = np.searchsorted(self._key(self.pairs), keys)
+        law, params = self._law(lam)
+        e1, e2 = p[:, 0], p[:, 1]
+        out = evaluate_line_pairs(
+            self._xt(view, e1), self.l_e[e1], self._xt(view, e2), self.l_e[e2],
+            self.radius[e1], self.radius[e2], self.line, law=law, params=params,
+            n_prev=hist["n"], has_prev=hist["has"], history_eta=hist["eta"],
+            use_history=use_history,
+            eta0=self._line_start[rows], closed2=self.closed[e2])
+        self._line_start[rows] = np.where(out.held, out.eta, self._line_start[rows])
+        return out
+
+    def _point_weights(self, view, out):
+        """w_p of each row of the ``ElementPairs`` out at its closest point (1 without line
+        contact, and where the row holds no point)."""
+        res = out.result
+        w = np.ones(res.status.size)
+        if self.line is None:
+            return w
+        ok = np.flatnonzero(np.isin(res.status, _CONVERGED))
+        g1, g2 = out.geometry[ok, 0], out.geometry[ok, 1]
+        t1 = _hermite.unit_tangents(self._xt(view, g1), self.l_e[g1], res.xi[ok])
+        t2 = _hermite.unit_tangents(self._xt(view, g2), self.l_e[g2], res.eta[ok])
+        w[ok] = self.line.point_weight(np.einsum("ij,ij->i", t1, t2))
+        return w
+
+    def _blocks(self, rows, residual, tangent, want_K):
+        dofs = np.concatenate([self.cl_dofs[rows[:, 0]], self.cl_dofs[rows[:, 1]]], axis=1)
+        return Blocks(dofs, residual, tangent if want_K else None)
 
     def _within_reach(self, view, dview=None, limit=0.0):
         """The candidates that may have force at this state: those whose elements moved
@@ -267,44 +319,94 @@ class BeamToBeamContact:
         out = self._evaluate(view, pairs, lam, self.s.history_normal)
         res = out.result
         self._evaluation, self._evaluated, self._lam = out, pairs, lam
-        act = out.geometry[res.active]
+        self._wp = self._point_weights(view, out)
+        w = self._wp[res.active]
+        on = w > 0.0
+        act = out.geometry[res.active[on]]
         # Active outside the pattern: it grows now, the Assembler re-preallocates before K goes in.
         self._growths += self._extend_pattern(act)
-        dofs = np.concatenate([self.cl_dofs[act[:, 0]], self.cl_dofs[act[:, 1]]], axis=1)
-        return [Blocks(dofs, res.residual, res.tangent if want_K else None)]
+        if self.line is None:
+            return [self._blocks(act, res.residual, res.tangent, want_K)]
+        w = w[on]
+        blocks = [self._blocks(act, w[:, None] * res.residual[on],
+                               w[:, None, None] * res.tangent[on], want_K)]
+        self._line = self._evaluate_line(view, pairs, lam, self.s.history_normal)
+        act = pairs[self._line.active]
+        self._growths += self._extend_pattern(act)
+        return blocks + [self._blocks(act, self._line.residual, self._line.tangent, want_K)]
 
     def gap_increments(self, view, dview, limit):
         """(ḡ, Δḡ) of the pairs with a converged projection at the state ``view`` (the last
         one evaluated), Δḡ = n · (Δr1(ξ) − Δr2(η)) the linearized change by the increment
-        ``dview`` at their closest points. The candidates the iterate skipped that the
-        increment may bring within ``limit`` of the force range are evaluated here."""
+        ``dview`` at their closest points: the point-contact points that carry weight
+        (w_p > 0) and, with line contact, the held Gauss points with w_l > 0. The
+        candidates the iterate skipped that the increment may bring within ``limit`` of
+        the force range are evaluated here."""
         if self._evaluation is None:
             return np.zeros(0), np.zeros(0)
         pairs = self._within_reach(view, dview, limit)
         if pairs.shape[0] == self._evaluated.shape[0]:
-            res, geometry = self._last, self._evaluation.geometry
+            out, wp, line = self._evaluation, self._wp, self._line
         else:
             out = self._evaluate(view, pairs, self._lam, self.s.history_normal)
-            res, geometry = out.result, out.geometry
-        ok = np.isin(res.status, _CONVERGED)
-        p = geometry[ok]
+            wp = self._point_weights(view, out)
+            line = (None if self.line is None else
+                    self._evaluate_line(view, pairs, self._lam, self.s.history_normal))
+        res = out.result
+        ok = np.isin(res.status, _CONVERGED) & (wp > 0.0)
+        p = out.geometry[ok]
+        gap, dgap = [res.gap[ok]], [self._gap_change(dview, p, res.xi[ok], res.eta[ok],
+                                                     res.normal_next[ok])]
+        if line is not None:
+            i, j = np.nonzero(line.held & (line.weight > 0.0))
+            gap.append(line.gap[i, j])
+            dgap.append(self._gap_change(dview, pairs[i], self.line.xi[j], line.eta[i, j],
+                                         line.normal_next[i, j]))
+        return np.concatenate(gap), np.concatenate(dgap)
+
+    def _gap_change(self, dview, p, xi, eta, normal):
+        """n · (Δr1(ξ) − Δr2(η)) of points (ξ, η) on the element pairs p by ``dview``."""
         e1, e2 = p[:, 0], p[:, 1]
-        d1 = _hermite.points(dview.values(self.cl_dofs[e1]), self.l_e[e1], res.xi[ok])
-        d2 = _hermite.points(dview.values(self.cl_dofs[e2]), self.l_e[e2], res.eta[ok])
-        return res.gap[ok], np.einsum("ij,ij->i", res.normal_next[ok], d1 - d2)
+        d1 = _hermite.points(dview.values(self.cl_dofs[e1]), self.l_e[e1], xi)
+        d2 = _hermite.points(dview.values(self.cl_dofs[e2]), self.l_e[e2], eta)
+        return np.einsum("ij,ij->i", normal, d1 - d2)
 
     def gaps_at(self, view):
         """(element pairs, ḡ at the last evaluated state, ḡ at the state ``view``) of the
         contact points of the last evaluation's rows at ``view`` (``pairs.earlier_gaps``;
         +inf: no point). The warm starts stay those of the last evaluation: ``view`` is a
-        trial state, not the next iterate."""
+        trial state, not the next iterate. A point counts where it carries point contact
+        at ``view`` (w_p > 0); with line contact the Gauss points follow
+        (``_line_gaps``)."""
         if self._evaluation is None:
             return np.zeros((0, 2), dtype=np.int64), np.zeros(0), np.zeros(0)
-        start = self._start.copy()
+        start, line_start = self._start.copy(), self._line_start.copy()
         trial = self._evaluate(view, self._evaluated, self._lam, self.s.history_normal)
-        self._start = start
-        return (self._evaluated, *contact_pairs.earlier_gaps(
-            self._evaluation, trial, self.l_e, self.radius, self.wire))
+        before, after = contact_pairs.earlier_gaps(self._evaluation, trial, self.l_e,
+                                                   self.radius, self.wire)
+        after = np.where(self._point_weights(view, trial) > 0.0, after, np.inf)
+        out = (self._evaluated, before, after)
+        if self.line is not None:
+            line = self._evaluate_line(view, self._evaluated, self._lam,
+                                       self.s.history_normal)
+            out = tuple(np.concatenate([a, b]) for a, b in zip(out, self._line_gaps(line)))
+        self._start, self._line_start = start, line_start
+        return out
+
+    def _line_gaps(self, trial):
+        """(element pairs, ḡ at the last evaluation, ḡ at the trial) of every Gauss point of
+        the last evaluation's rows: after, +inf where the point is not held or has no
+        weight at the trial; before, its gap then on any element of the same other wire
+        (a point sliding past a node changes rows), +inf where it was held on none."""
+        pairs, last = self._evaluated, self._line
+        n = self.line.xi.size
+        key = ((pairs[:, 0, None] * n + np.arange(n)) * (int(self.wire.max()) + 1)
+               + self.wire[pairs[:, 1], None]).ravel()
+        unique, index = np.unique(key, return_inverse=True)
+        before = np.full(unique.size, np.inf)
+        np.minimum.at(before, index, np.where(last.held, last.gap, np.inf).ravel())
+        after = np.where(trial.held & (trial.weight > 0.0), trial.gap, np.inf).ravel()
+        return np.repeat(pairs, n, axis=0), before[index], after
 
     def accept_step(self, view):
         """Histories and figures of the converged state, from every candidate."""
@@ -313,19 +415,25 @@ class BeamToBeamContact:
         res = self._last
         penetrating, _ = self._degenerate_penetration(res)  # against the previous history
         kept = _keeps_history(res)
-        own = self._evaluation.own
-        self._store_history(self._evaluated[kept], res.normal_next[kept], own[kept, 0],
-                            own[kept, 1])
-        ok = np.isin(res.status, _CONVERGED)
-        counts = np.array([self.pairs.shape[0], res.active.size,
+        self.history.store(self._key(self._evaluated[kept]), n=res.normal_next[kept],
+                           xi=self._evaluation.own[kept])
+        line_active = 0
+        gaps = [res.gap[np.isin(res.status, _CONVERGED) & (self._wp > 0.0)]]
+        if self.line is not None:
+            self._store_line_history(self._evaluated, self._line)
+            line_active = int(np.sum(self._line.status == contact_pairs.STATUS_ACTIVE))
+            gaps.append(self._line.gap[self._line.held & (self._line.weight > 0.0)])
+        counts = np.array([self.pairs.shape[0], int(np.sum(self._wp[res.active] > 0.0)),
                            int(np.sum(res.status == contact_pairs.STATUS_DEGENERATE)),
                            int(np.sum(res.status == contact_pairs.STATUS_NOT_CONVERGED)),
-                           self.pattern_pairs.shape[0], self._growths, int(penetrating.sum())])
+                           self.pattern_pairs.shape[0], self._growths, int(penetrating.sum()),
+                           line_active])
         counts = self.mpi.allreduce(counts)
         self._growths = 0
         self.stats["pattern_pairs"] = int(counts[4])
         self.stats["pattern_growths"] += int(counts[5])
-        gaps = res.gap[ok]
+        self.stats["line_active_points"] = int(counts[7])
+        gaps = np.concatenate(gaps)
         g = global_min(self.mpi, float(gaps.min()) if gaps.size else np.inf)
         self.stats.update(candidate_pairs=int(counts[0]), active_pairs=int(counts[1]),
                           degenerate_pairs=int(counts[2]), not_converged_pairs=int(counts[3]),
@@ -340,10 +448,13 @@ class BeamToBeamContact:
         """Masks (penetrating, crossed) of the degenerate pairs of the last evaluation
         (of ``_evaluated``), which carry no force: crossed, their normal n on the other side of
         their history normal (n · n_prev < 0, the centerlines passed through each other);
-        penetrating, crossed or closer than R1 + R2 (ḡ < 0, also d_bb = 0)."""
+        penetrating, crossed or closer than R1 + R2 (ḡ < 0, also d_bb = 0). With line
+        contact an overlap is no penetration: the line carries it (only crossings count)."""
         degenerate = res.status == contact_pairs.STATUS_DEGENERATE
         has, n_prev, _ = self._history(self._evaluated)
         crossed = degenerate & has & (np.einsum("ij,ij->i", res.normal, n_prev) < 0.0)
+        if self.line is not None:
+            return crossed, crossed
         return degenerate & ((res.gap < 0.0) | crossed), crossed
 
     def inadmissible(self):
@@ -385,38 +496,52 @@ class BeamToBeamContact:
     def step_attrs(self):
         """Per-step figures of the last converged step (log line, results.h5 attributes)."""
         s = self.stats
-        return {"contact_active_pairs": s["active_pairs"],
-                "contact_degenerate_pairs": s["degenerate_pairs"],
-                "contact_degenerate_penetrating": s.get("degenerate_penetrating", 0),
-                "contact_min_gap": np.nan if s["min_gap"] is None else s["min_gap"]}
+        attrs = {"contact_active_pairs": s["active_pairs"],
+                 "contact_degenerate_pairs": s["degenerate_pairs"],
+                 "contact_degenerate_penetrating": s.get("degenerate_penetrating", 0),
+                 "contact_min_gap": np.nan if s["min_gap"] is None else s["min_gap"]}
+        if self.line is not None:
+            attrs["contact_line_active_points"] = s["line_active_points"]
+        return attrs
 
     def nodal_fields(self, problem):
-        """Contact forces −r_c on the end nodes and the pair list (gathered on rank 0)."""
+        """Contact forces −r_c on the end nodes, the point-contact pair list (force f_c w_p)
+        and the smallest gap at each node (gathered on rank 0)."""
         asm = problem.assembler
         f = problem.nodal_forces(self.evaluate(asm.view(asm.U), problem.lam, False,
                                                every_candidate=True))
         res = self._last
         ok = np.isin(res.status, _CONVERGED)
         p = self._evaluation.geometry[ok]
-        table = np.column_stack([p, res.xi[ok], res.eta[ok], res.gap[ok], res.force[ok],
-                                 res.point1[ok], res.point2[ok]])
-        tables = self.mpi.gather(table)
+        table = np.column_stack([p, res.xi[ok], res.eta[ok], res.gap[ok],
+                                 res.force[ok] * self._wp[ok], res.point1[ok], res.point2[ok]])
+        gaps = table[:, [0, 1, 4]]
+        if self.line is not None:
+            i, j = np.nonzero(self._line.held & (self._line.weight > 0.0))
+            gaps = np.concatenate([gaps, np.column_stack([self._evaluated[i],
+                                                          self._line.gap[i, j]])])
+        tables, gaps = self.mpi.gather(table), self.mpi.gather(gaps)
         if problem.rank != 0:
             return {}
         lay = problem.model.layout
-        table = np.concatenate(tables) if tables else table
-        # Smallest gap of the converged pairs at each element's nodes (NaN: no pair).
+        table, gaps = np.concatenate(tables), np.concatenate(gaps)
+        # Smallest gap of the contact points at each element's nodes (NaN: none).
         gap = np.full(lay.n_nodes, np.nan)
         for col in (0, 1):
-            nodes = lay.elements[table[:, col].astype(np.int64)]
+            nodes = lay.elements[gaps[:, col].astype(np.int64)]
             for k in range(3):
-                gap[nodes[:, k]] = np.fmin(gap[nodes[:, k]], table[:, 4])
+                gap[nodes[:, k]] = np.fmin(gap[nodes[:, k]], gaps[:, 2])
         return {"contact_force": f, "contact_gap": gap, "contact_pairs": table}
 
     def checkpoint(self):
         """State between steps for a restart: this rank's pairs (e1 owned) and histories."""
-        return {"pairs": self.pairs, "pattern_pairs": self.pattern_pairs, "hist_key": self.hist_key,
-                "hist_n": self.hist_n, "hist_xi": self.hist_xi, "stats": self.stats}
+        return {"pairs": self.pairs, "pattern_pairs": self.pattern_pairs,
+                **self.history.state("hist"), **self.line_history.state("line"),
+                "stats": self.stats}
+
+    def line_contact_since(self, step):
+        """Line contact (as the scene now has it) applies from the restart at ``step``."""
+        self.stats["line_contact_since_step"] = None if self.line is None else step
 
     def restore(self, state):
         """``checkpoint()`` rows of every rank of the stopped run: keep those whose e1 is owned
@@ -424,10 +549,11 @@ class BeamToBeamContact:
         def owned(p):
             return p[np.isin(p[:, 0], self.owned)]
 
-        key = state["hist_key"]
-        mine = np.nonzero(np.isin(key // self.n_el, self.owned))[0]
-        mine = mine[np.argsort(key[mine])]
-        self.hist_key, self.hist_n, self.hist_xi = key[mine], state["hist_n"][mine], state["hist_xi"][mine]
+        def mine(key):
+            return np.isin(key // self.n_el, self.owned)
+
+        self.history.restore(state, "hist", mine)
+        self.line_history.restore(state, "line", mine)
         pairs = owned(state["pairs"])
         self._set_candidates(pairs, np.full(pairs.shape[0], -np.inf))  # evaluated until a search
         self.pattern_pairs = owned(state["pattern_pairs"])

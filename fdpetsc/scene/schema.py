@@ -8,7 +8,7 @@ Angles are stored in degrees in ``*_deg`` fields, with ``*_rad`` properties.
 import math
 import os
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Mapping, Optional, Tuple, Union
 
@@ -51,6 +51,10 @@ DEFAULTS = {
     "contact.beam_to_beam.exclude_neighbours": 1,
     "contact.beam_to_beam.min_angle": 2.0,
     "contact.beam_to_beam.regularization_factor": 0.1,  # g0 = factor × largest contact radius
+    "contact.beam_to_beam.line_contact": None,  # point contact only (the paper's)
+    "contact.beam_to_beam.line_contact.shift_angles": (10.0, 20.0),  # degrees
+    "contact.beam_to_beam.line_contact.gauss_points": 10,
+    "contact.beam_to_beam.line_contact.penalty_factor": 1.0,
     "contact.beam_to_surface.gauss_points": 6,
     "contact.beam_to_surface.law": "linear",
     "contact.beam_to_surface.regularization_factor": 0.1,  # g0 = factor × largest contact radius
@@ -350,6 +354,13 @@ class Penalty:
 
 
 @_frozen
+class LineContact:
+    shift_angles: Tuple[float, float]  # degrees: line contact below the first, point above the second
+    gauss_points: int  # per element of the first beam of a pair
+    penalty_factor: float  # line penalty = factor × ε_p per element length
+
+
+@_frozen
 class BeamToBeam:
     penalty: Penalty
     law: str
@@ -360,6 +371,8 @@ class BeamToBeam:
     exclude_neighbours: int
     min_angle: float  # degrees
     regularization: float  # g0 of the linear_quadratic law, mm
+    # None: point contact only
+    line_contact: Optional[LineContact] = field(default=None, metadata={"compared_when_set": True})
 
 
 @_frozen
@@ -865,6 +878,23 @@ def _parse_law(c, q, D, beams, braid):
                                * _contact_radius_max(beams, braid))}
 
 
+def _parse_line_contact(v, p, min_angle):
+    mapping(v, p)
+    keys(v, p, ("shift_angles", "gauss_points", "penalty_factor"))
+    D = "contact.beam_to_beam.line_contact."
+    a1, a2 = vector(_opt(v, "shift_angles", D + "shift_angles"), join(p, "shift_angles"), n=2)
+    if not min_angle <= a1 < a2 <= 90:
+        # below min_angle point contact is off, so line contact must take over from there
+        raise SceneError(join(p, "shift_angles"), f"must satisfy min_angle ({min_angle:g}) "
+                                                  f"≤ first < second ≤ 90 (got [{a1:g}, {a2:g}])")
+    return LineContact(
+        shift_angles=(a1, a2),
+        gauss_points=integer(_opt(v, "gauss_points", D + "gauss_points"),
+                             join(p, "gauss_points"), ge=1, le=MAX_GAUSS_POINTS),
+        penalty_factor=number(_opt(v, "penalty_factor", D + "penalty_factor"),
+                              join(p, "penalty_factor"), gt=0))
+
+
 def _parse_contact(v, p, beams, braid, surfaces):
     mapping(v, p)
     keys(v, p, ("beam_to_beam", "beam_to_surface"))
@@ -873,7 +903,8 @@ def _parse_contact(v, p, beams, braid, surfaces):
         q = join(p, "beam_to_beam")
         c = mapping(v["beam_to_beam"], q)
         keys(c, q, ("penalty", "law", "history_normal", "candidates", "search",
-                    "search_margin", "exclude_neighbours", "min_angle", "regularization"),
+                    "search_margin", "exclude_neighbours", "min_angle", "regularization",
+                    "line_contact"),
              required=("penalty",))
         D = "contact.beam_to_beam."
         cand = choice(_opt(c, "candidates", D + "candidates"), join(q, "candidates"),
@@ -897,6 +928,10 @@ def _parse_contact(v, p, beams, braid, surfaces):
                                        join(q, "exclude_neighbours"), ge=0),
             min_angle=number(_opt(c, "min_angle", D + "min_angle"), join(q, "min_angle"),
                              ge=0, lt=90))
+        line = _opt(c, "line_contact", D + "line_contact")
+        if line is not None:
+            bb = replace(bb, line_contact=_parse_line_contact(
+                line, join(q, "line_contact"), bb.min_angle))
     if "beam_to_surface" in v:
         q = join(p, "beam_to_surface")
         c = mapping(v["beam_to_surface"], q)

@@ -455,3 +455,49 @@ def test_linear_quadratic_law_by_finite_differences(dist):
     assert np.abs(grad_fd - res).max() < 1e-6 * np.abs(res).max()
     K_fd = (pert.residual[0::2] - pert.residual[1::2]).T / (2 * h)
     assert np.abs(K_fd - base.tangent[0]).max() < 1e-6 * np.abs(base.tangent[0]).max()
+
+
+def test_projection_prefers_a_minimum_inside_the_elements():
+    """The double-well crosser shifted by −0.5 along the wire: over element e+1 (x ∈ [0, 2])
+    one minimum lies inside it (ξ = −0.735), the other before it (ξ = −1.265). Warm-started
+    at the outside one, the projection goes on to the other starts and returns the inside
+    minimum; shifted by −1.2 (both outside), it returns the warm start's point, outside."""
+    _, eb, xc = _double_well_crosser()
+    s = np.sqrt(0.56 / 8)
+    for shift, xi_in in ((-0.5, -0.735), (-1.2, None)):
+        shifted = xc.copy()
+        shifted[[0, 6]] += shift
+        warm = 0.5 - s + shift - 1.0  # ξ on e+1 of the minimum at η = −s
+        out = evaluate_pairs(eb[None], 2.0, shifted[None], 2.0, 0.2, 0.2, eps=1.0,
+                             xi0=[warm], eta0=[-s])
+        if xi_in is None:
+            assert out.status[0] == STATUS_OUTSIDE and out.xi[0] == pytest.approx(warm)
+        else:
+            assert out.status[0] == STATUS_ACTIVE
+            assert out.xi[0] == pytest.approx(0.5 + s + shift - 1.0)
+            assert out.eta[0] == pytest.approx(s)
+
+
+def test_history_normal_taken_elsewhere_does_not_cross_separated_wires():
+    """Beam 2 moved to 0.2 below beam 1, |Δr| = 1.2 > R1 + R2 = 1: with the history normal
+    taken at this closest point (ξ, η) = (0.2, 0) it has passed through (s = −1, the test
+    above); taken 0.6 away along beam 1 (beyond HISTORY_REACH = 0.5), the opposite normal
+    belongs to another point of the pair and the wires are apart (s = +1, ḡ = 0.2)."""
+    l_e, R, eps = 2.0, 0.5, 100.0
+    xt1 = np.array([-1, 0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0.0])
+    crossed = np.array([0.2, -1, -1.2, 0, 1, 0, 0.2, 1, -1.2, 0, 1, 0.0])
+    n_prev = np.array([[0.0, 0.0, -1.0]])
+    kw = dict(eps=eps, n_prev=n_prev, has_prev=[True], use_history=True)
+    here = evaluate_pairs(xt1[None], l_e, crossed[None], l_e, R, R,
+                          history_point=[[0.2, 0.0]], **kw)
+    assert here.sign[0] == -1.0 and here.gap[0] == pytest.approx(-2.2)
+    elsewhere = evaluate_pairs(xt1[None], l_e, crossed[None], l_e, R, R,
+                               history_point=[[0.8, 0.0]], **kw)
+    assert elsewhere.sign[0] == 1.0 and elsewhere.gap[0] == pytest.approx(0.2)
+    assert elsewhere.status[0] == STATUS_INACTIVE
+    # closer than R1 + R2 the opposite normal is a crossing wherever it was taken
+    near = crossed.copy()
+    near[[2, 8]] = -0.8
+    close = evaluate_pairs(xt1[None], l_e, near[None], l_e, R, R,
+                           history_point=[[0.8, 0.0]], **kw)
+    assert close.sign[0] == -1.0 and close.gap[0] == pytest.approx(-1.8)

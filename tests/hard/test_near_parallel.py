@@ -8,10 +8,12 @@ constant). Every run must stay finite and keep b above a at the crossing node.
 """
 import math
 
+import numpy as np
 import pytest
 
 from tests.conftest import read_run, run_cli, run_inprocess, write_scene
 from tests.contact.test_contact_term import R, crossing_beams
+from tests.contact.test_line_term import alongside
 from tests.hard._outcome import assert_converged_or_clean_stop, read_steps
 from tests.hard.test_huge_increment_crossing import crossing_separation
 
@@ -93,3 +95,21 @@ def test_near_parallel_two_ranks(tmp_path, angle_deg, drop):
     assert info2["steps"] == info1["steps"]
     dz, _, _ = crossing_separation(tmp_path / "o2")
     assert (dz > 0).all()
+
+
+def test_line_contact_carries_the_deep_press(tmp_path):
+    """5°, pressed by 4 R, with line contact below 10°: the press that point contact cannot
+    take (above) runs to λ = 1, uncrossed, the centerlines at the crossing node within 0.01 R
+    of touching. Held ends impose an overlap of their own: b's end lies sin 5° beside a's
+    axis, z_b = h − 4 R λ above it; no gap falls more than 0.1 R below it."""
+    path = write_scene(tmp_path, alongside(4 * R))
+    assert run_inprocess("run", path) == 0
+    info = read_run(tmp_path / "out")
+    dz, dist, gaps = crossing_separation(tmp_path / "out")
+    assert info["status"] == "converged" and info["load_factor"] == 1.0
+    assert info["contact"]["line_active_points"] > 10
+    assert (dz > 0).all() and (dist[1:] - 2 * R > -0.01 * R).all()
+    lam = np.array([s["attrs"]["load_factor"] for s in read_steps(tmp_path / "out")[1:]])
+    imposed = np.hypot(math.sin(math.radians(5.0)), 2 * R + 0.01 - 4 * R * lam) - 2 * R
+    assert (np.array(gaps) >= np.minimum(imposed, 0.0) - 0.1 * R).all()
+    assert info["mallocs"] == 0

@@ -1,0 +1,196 @@
+"""Numba kernels of penalty line contact between two Hermite beam elements.
+
+Where two wires lie along each other their distance has no unique closest point (its valley
+along the wires is flat), so point contact (``_kernels``) has no force where it is needed,
+or a point that jumps along the valley from one Newton iterate to the next. Line contact
+integrates the penalty along beam 1 instead (the line-to-line formulation of Meier, Popp
+and Wall's all-angle beam contact, which 4C uses below a shift angle): at each Gauss point
+ξ_i of element 1, the closest point η_i on element 2 of the fixed point r1(ξ_i) (unilateral
+projection, 1-D Newton on p(η) = −Δr · r2,η = 0, H_22 = r2,η · r2,η − Δr · r2,ηη) gives
+
+    Δr_i = r1(ξ_i) − r2(η_i),   d_i = |Δr_i|,   ḡ_i = s_i d_i − R1 − R2,
+
+with s_i = sign(n_i · n_prev,i) from the Gauss point's own history normal (taken at its
+history η; ``_kernels.signed_gap``). The potential is
+
+    Π_l = Σ_i (l1 / 2) W_i  w_l(α_i)  (c / l1) Φ(ḡ_i)  =  Σ_i (c / 2) W_i w_l(α_i) Φ(ḡ_i),
+
+Φ the pair's penalty law with ε_p, c the ``penalty_factor``: the line penalty is c ε_p per
+element length, so a uniform overlap δ along one element carries c times the point-contact
+force ε_p δ. α_i is the angle between the tangents r1,ξ(ξ_i) and r2,η(η_i), and the cosine
+blending of the all-angle formulation between the shift angles α1 < α2
+
+    w_l(α) = 1 (α ≤ α1),   ½ (1 + cos(π (α − α1) / (α2 − α1))) (α1 < α < α2),   0 (α ≥ α2)
+
+hands the contact to point contact, which is weighted by w_p = 1 − w_l(α) at its closest
+point. Residual and tangent of each Gauss point are those of point contact with ξ held
+fixed (``_kernels.residual_tangent`` with ``xi_fixed``): η drops out of the first variation
+because p = 0, and its derivative H_22⁻¹ B_2 enters the second. The weights w_l are taken
+as constants in the tangent: it is exact outside the blending interval and drops the terms
+Φ ∂w/∂q inside it (Newton converges linearly there, to the same residual zero).
+"""
+import numba as nb
+import numpy as np
+
+from fdpetsc.beam._hermite import evaluate
+from fdpetsc.contact._kernels import (
+    D_REL_TOL,
+    DET_TOL,
+    INC_TOL,
+    MAX_ITER,
+    RES_TOL,
+    STATUS_ACTIVE,
+    STATUS_DEGENERATE,
+    STATUS_INACTIVE,
+    STATUS_NOT_CONVERGED,
+    STATUS_OUTSIDE,
+    XI_BOUND,
+    at_point,
+    owns,
+    residual_tangent,
+    signed_gap,
+)
+from fdpetsc.penalty_laws import penalty_law
+
+
+@nb.njit(cache=True)
+def _dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+@nb.njit(cache=True)
+def line_weight(cos_angle, cos1, cos2):
+    """w_l of the module docstring from |cos α| and the cosines of the shift angles α1 < α2."""
+    c = min(abs(cos_angle), 1.0)
+    if c >= cos1:
+        return 1.0
+    if c <= cos2:
+        return 0.0
+    a = np.arccos(c)
+    a1 = np.arccos(cos1)
+    a2 = np.arccos(cos2)
+    return 0.5 * (1.0 + np.cos(np.pi * (a - a1) / (a2 - a1)))
+
+
+@nb.njit(cache=True)
+def point_weights(cos_angle, cos1, cos2):
+    """w_p = 1 − w_l(α) of point contact for an array of |cos α|."""
+    out = np.empty(cos_angle.shape[0])
+    for i in range(cos_angle.shape[0]):
+        out[i] = 1.0 - line_weight(cos_angle[i], cos1, cos2)
+    return out
+
+
+@nb.njit(cache=True)
+def _project_point(r1, xt2, l2, eta, dscale):
+    """Newton on p(η) = −(r1 − r2(η)) · r2,η = 0 from η; Gauss–Newton (H_22 → |r2,η|²) where
+    the curvature term makes H_22 non-positive. Returns (η, code), code ACTIVE (a
+    converged minimum), OUTSIDE (left the XI_BOUND box) or NOT_CONVERGED."""
+    for _ in range(MAX_ITER):
+        r2, r2x, r2xx = evaluate(xt2, l2, eta)
+        dr = r1 - r2
+        a2 = _dot(r2x, r2x)
+        p = -_dot(dr, r2x)
+        h = a2 - _dot(dr, r2xx)
+        minimum = h > DET_TOL * a2
+        if not minimum:
+            h = a2
+        deta = -p / h
+        eta += deta
+        d = max(np.sqrt(_dot(dr, dr)), dscale)
+        if abs(p) / (np.sqrt(a2) * d) < RES_TOL and abs(deta) < INC_TOL:
+            return eta, STATUS_ACTIVE if minimum else STATUS_NOT_CONVERGED
+        if abs(eta) > XI_BOUND:
+            return eta, STATUS_OUTSIDE
+    return eta, STATUS_NOT_CONVERGED
+
+
+@nb.njit(cache=True)
+def _chord_parameter(r1, xt2):
+    """η ∈ [−1, 1] of the point of element 2's chord closest to r1."""
+    a = np.empty(3)
+    w = np.empty(3)
+    for c in range(3):
+        a[c] = 0.5 * (xt2[6 + c] - xt2[c])
+        w[c] = r1[c] - 0.5 * (xt2[c] + xt2[6 + c])
+    aa = _dot(a, a)
+    if aa == 0.0:
+        return 0.0
+    return min(max(_dot(a, w) / aa, -1.0), 1.0)
+
+
+@nb.njit(cache=True)
+def _gauss_point_state(xt1, l1, xt2, l2, xi, R1, R2, n_prev, use_prev, eta_hist, law,
+                       params, eta0, closed2, cos1, cos2, out):
+    """Projection, gap, status, weight and law values of one Gauss point into ``out``:
+    [ḡ, η, f = −Φ', Φ, s, status, w_l, Φ'', n_next (3), r1 (3), r2 (3)]."""
+    r1, r1x, _ = evaluate(xt1, l1, xi)
+    dscale = D_REL_TOL * (l1 + l2)
+    starts = np.array([eta0, _chord_parameter(r1, xt2), 0.0, -1.0, 1.0])
+    status = STATUS_NOT_CONVERGED
+    eta = starts[1]
+    seen_outside = False
+    for k in range(starts.shape[0]):
+        if not np.isfinite(starts[k]):
+            continue
+        e, code = _project_point(r1, xt2, l2, starts[k], dscale)
+        if code == STATUS_ACTIVE:
+            eta, status = e, STATUS_ACTIVE
+            break
+        seen_outside |= code == STATUS_OUTSIDE
+    if status != STATUS_ACTIVE and seen_outside:
+        status = STATUS_OUTSIDE
+    r2, r2x, _ = evaluate(xt2, l2, eta)
+    g, n, s, has_normal = signed_gap(r1 - r2, R1, R2, n_prev, use_prev,
+                                     at_point(eta, eta_hist), dscale)
+    if status == STATUS_ACTIVE and not has_normal:
+        status = STATUS_DEGENERATE
+    if status == STATUS_ACTIVE and not owns(eta, closed2):
+        status = STATUS_OUTSIDE
+    w = 0.0
+    phi, dphi, ddphi = 0.0, 0.0, 0.0
+    if status == STATUS_ACTIVE:
+        w = line_weight(_dot(r1x, r2x) / np.sqrt(_dot(r1x, r1x) * _dot(r2x, r2x)), cos1, cos2)
+        phi, dphi, ddphi = penalty_law(law, params, g)
+        if w == 0.0 or (dphi == 0.0 and ddphi == 0.0):
+            status = STATUS_INACTIVE
+    out[:8] = np.array([g, eta, -dphi, phi, s, float(status), w, ddphi])
+    out[8:11] = s * n
+    out[11:14] = r1
+    out[14:17] = r2
+
+
+@nb.njit(cache=True)
+def line_states_kernel(xt1, l1, xt2, l2, R1, R2, n_prev, use_prev, eta_hist, law, params,
+                       eta0, closed2, gauss_xi, cos1, cos2, out):
+    """``_gauss_point_state`` of every Gauss point ``gauss_xi`` (n,) of m pairs:
+    n_prev (m, n, 3), use_prev, eta_hist, eta0 (m, n), out (m, n, 17)."""
+    for i in range(xt1.shape[0]):
+        for j in range(gauss_xi.shape[0]):
+            _gauss_point_state(xt1[i], l1[i], xt2[i], l2[i], gauss_xi[j], R1[i], R2[i],
+                               n_prev[i, j], use_prev[i, j], eta_hist[i, j], law, params,
+                               eta0[i, j], closed2[i], cos1, cos2, out[i, j])
+
+
+@nb.njit(cache=True)
+def line_residual_tangent_kernel(xt1, l1, xt2, l2, gauss_xi, scale, out, active, res, tan):
+    """Residual (k, 24) and tangent (k, 24, 24) of the pairs ``active`` (k,): the sum over
+    their active Gauss points j of scale_j w_l Φ' s ∂d/∂q and its tangent (module
+    docstring), scale_j = (c / 2) W_j."""
+    r = np.empty(24)
+    t = np.empty((24, 24))
+    for k in range(active.shape[0]):
+        i = active[k]
+        res[k] = 0.0
+        tan[k] = 0.0
+        for j in range(gauss_xi.shape[0]):
+            o = out[i, j]
+            if int(o[5]) != STATUS_ACTIVE:
+                continue
+            residual_tangent(xt1[i], l1[i], xt2[i], l2[i], gauss_xi[j], o[1], o[4], -o[2],
+                             o[7], r, t, True)
+            f = scale[j] * o[6]
+            for p in range(24):
+                res[k, p] += f * r[p]
+                for q in range(24):
+                    tan[k, p, q] += f * t[p, q]
