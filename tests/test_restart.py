@@ -344,6 +344,18 @@ def test_restart_may_add_line_contact(tmp_path, capsys):
     ref = read_monitors(whole)[-1]
     for key in ("b_mid.z", "fa.z"):
         assert rows[-1][key] == pytest.approx(ref[key], rel=1e-5, abs=1e-9)
+    # changed again, to other Gauss points: the line history starts anew
+    finer = wires_alongside()
+    finer["contact"]["beam_to_beam"]["line_contact"]["gauss_points"] = 8
+    finer["solver"].update(steps=8, max_step=0.125)
+    assert run_inprocess("run", write_scene(tmp_path, finer, "finer.yaml"), tmp_path / "f") == 0
+    capsys.readouterr()
+    kill_run(write_scene(tmp_path, line, "line2.yaml"), tmp_path / "g", 2)
+    assert _restart_inprocess(write_scene(tmp_path, finer, "finer2.yaml"), tmp_path / "g") == 0
+    assert "line contact settings differ" in capsys.readouterr().out
+    assert read_monitors(tmp_path / "g")[-1]["load_factor"] == 1.0
+    assert read_monitors(tmp_path / "g")[-1]["fa.z"] == pytest.approx(
+        read_monitors(tmp_path / "f")[-1]["fa.z"], rel=1e-4)
 
 
 def test_restart_refusals(tmp_path, capsys):

@@ -18,8 +18,8 @@ g_bb = d_bb − R1 − R2, and with a history normal n_prev the enhanced gap
 
     ḡ = s d_bb − R1 − R2,   s = sign(n · n_prev)   (s = +1 without history or if n·n_prev = 0),
 
-s = −1 only where the point is the history's (within HISTORY_REACH of its parameters) or
-the centerlines are closer than R1 + R2 (``signed_gap``).
+the history normal applying only at the point where it was taken (within HISTORY_REACH of
+its parameters, ``signed_gap``).
 
 Penalty potential Π = Φ(ḡ); linear law (the paper's) Φ = ½ ε_p ⟨ḡ⟩², ⟨ḡ⟩ = min(ḡ, 0).
 
@@ -85,8 +85,7 @@ XI_NODE_TOL = 1e-9
 # genuine contact points wherever it started.
 NEAR_REACH = 1.0
 # A point within this of the history's point (in ξ and η) is the history's point
-# (``signed_gap``). Only a wire passed wholly through another within one step (d ≥ R1 + R2
-# already) needs it, and that happens where the wires cross at an angle, at one place. A
+# (``signed_gap``): a crossing moves little while the wires pass through each other, and a
 # pair of wires bent around each other can have its normal turned by 90° 1.8 of the
 # parameter range away (the full PED at λ = 0.2379).
 HISTORY_REACH = 0.5
@@ -239,18 +238,18 @@ def owns(xi, closed):
 @nb.njit(cache=True)
 def signed_gap(dr, R1, R2, n_prev, use_prev, at_history, dscale):
     """(ḡ, n, s, whether n exists) of the offset Δr of two centerline points: n = Δr / d
-    (zero for d ≤ dscale), s = sign(n · n_prev) with a history (use_prev), else +1, and
-    ḡ = s d − R1 − R2. Unless the point is that of the history (``at_history``), s = −1
-    needs d < R1 + R2: a normal opposite to n_prev farther apart means that n_prev was
-    taken at another point (the full PED at λ = 0.2379: a minimum found inside the
-    elements of a pair whose history point lay 1.8 of the parameter range away, its
-    centerlines 41.5 µm apart, got ḡ = −71.5 µm and 32 N)."""
+    (zero for d ≤ dscale), s = sign(n · n_prev) with a history (use_prev) taken at this
+    point (``at_history``), else +1, and ḡ = s d − R1 − R2. A history normal taken at
+    another point says nothing about this one (the full PED at λ = 0.2379: a minimum found
+    inside the elements of a pair whose history point lay 1.8 of the parameter range away,
+    its centerlines 41.5 µm apart, got ḡ = −71.5 µm and 32 N); wires pass through each other
+    where they cross, continuously, so a crossing is seen at the point that had the history."""
     d = np.sqrt(_dot(dr, dr))
     n = np.zeros(3)
     if d > dscale:
         n = dr / d
     s = 1.0
-    if use_prev and _dot(n, n_prev) < 0.0 and (at_history or d < R1 + R2):
+    if use_prev and at_history and _dot(n, n_prev) < 0.0:
         s = -1.0
     return s * d - R1 - R2, n, s, d > dscale
 

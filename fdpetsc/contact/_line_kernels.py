@@ -25,9 +25,12 @@ blending of the all-angle formulation between the shift angles α1 < α2
 hands the contact to point contact, which is weighted by w_p = 1 − w_l(α) at its closest
 point. Residual and tangent of each Gauss point are those of point contact with ξ held
 fixed (``_kernels.residual_tangent`` with ``xi_fixed``): η drops out of the first variation
-because p = 0, and its derivative H_22⁻¹ B_2 enters the second. The weights w_l are taken
-as constants in the tangent: it is exact outside the blending interval and drops the terms
-Φ ∂w/∂q inside it (Newton converges linearly there, to the same residual zero).
+because p = 0, and its derivative H_22⁻¹ B_2 enters the second. The weights w_l are held
+constant in residual and tangent: the residual is Σ_j (c/2) W_j w_l Φ'(ḡ_j) ∂ḡ_j/∂q, the
+gradient of Π_l outside the blending interval; inside it, where w_l varies, it is not, and
+its tangent omits Φ' ∂ḡ/∂q ⊗ ∂w_l/∂q, which would make it unsymmetric. Newton converges
+linearly there, to the zero of this residual. The Gauss point's projection, like the
+point's (``_kernels.project``), keeps the first start converging inside element 2.
 """
 import numba as nb
 import numpy as np
@@ -45,6 +48,7 @@ from fdpetsc.contact._kernels import (
     STATUS_NOT_CONVERGED,
     STATUS_OUTSIDE,
     XI_BOUND,
+    XI_NODE_TOL,
     at_point,
     owns,
     residual_tangent,
@@ -130,13 +134,16 @@ def _gauss_point_state(xt1, l1, xt2, l2, xi, R1, R2, n_prev, use_prev, eta_hist,
     status = STATUS_NOT_CONVERGED
     eta = starts[1]
     seen_outside = False
-    for k in range(starts.shape[0]):
+    for k in range(starts.shape[0]):  # inside element 2 first, as ``_kernels.project``
         if not np.isfinite(starts[k]):
             continue
         e, code = _project_point(r1, xt2, l2, starts[k], dscale)
         if code == STATUS_ACTIVE:
-            eta, status = e, STATUS_ACTIVE
-            break
+            if abs(e) <= 1.0 + XI_NODE_TOL:
+                eta, status = e, STATUS_ACTIVE
+                break
+            if status != STATUS_ACTIVE:
+                eta, status = e, STATUS_ACTIVE
         seen_outside |= code == STATUS_OUTSIDE
     if status != STATUS_ACTIVE and seen_outside:
         status = STATUS_OUTSIDE

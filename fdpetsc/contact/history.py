@@ -55,10 +55,14 @@ class PairHistory:
 
     def restore(self, state, prefix, keep):
         """The rows of a ``state(prefix)`` whose keys ``keep(keys)`` selects (a mask); no
-        history when the checkpoint has none under ``prefix``."""
+        history when the checkpoint has none under ``prefix``, or rows of another shape
+        (line contact restarted with other ``gauss_points``: its history starts anew)."""
         if f"{prefix}_key" not in state:
             return
         key = np.asarray(state[f"{prefix}_key"], dtype=np.int64)
+        if any(np.asarray(state[f"{prefix}_{name}"]).size != key.size * int(np.prod(shape))
+               for name, (shape, _) in self.fields.items()):
+            return
         mine = np.flatnonzero(keep(key))
         mine = mine[np.argsort(key[mine])]
         self.key = key[mine]

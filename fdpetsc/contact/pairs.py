@@ -18,6 +18,7 @@ from fdpetsc.beam._hermite import unit_tangents
 from fdpetsc.contact import _kernels as _k
 from fdpetsc.contact._kernels import (  # noqa: F401  (re-exported status codes and laws)
     LAW_LINEAR,
+    HISTORY_REACH,
     LAW_LINEAR_QUADRATIC,
     STATUS_ACTIVE,
     STATUS_DEGENERATE,
@@ -93,7 +94,7 @@ def evaluate_pairs(xt1, l1, xt2, l2, R1, R2, eps=None, *, n_prev=None, has_prev=
         bool marks pairs that have one. Used only when ``use_history`` is true.
     history_point : (m, 2) (ξ, η) where each history normal was taken (NaN: unknown, the
         normal applies wherever the point is); farther than ``_kernels.HISTORY_REACH``
-        from it a normal opposite to n_prev means a crossing only while d_bb < R1 + R2.
+        from it the pair has no history normal.
     xi0, eta0 : (m,) optional warm-start parameters (NaN = none) tried before the chords.
     closed1, closed2 : (m,) or scalar bool; true when the element is the last of its wire,
         which closes its ownership interval (see ``_kernels.XI_NODE_TOL``): a pair owns the

@@ -189,13 +189,10 @@ class BeamToBeamContact:
                 self._store_line_history(need, self._evaluate_line(view, need, 0.0, False))
 
     def _store_line_history(self, p, line):
-        """Each held Gauss point's normal and η become its history; the others keep theirs."""
-        keys = self._key(p)
-        _, old = self.line_history.lookup(keys)
-        held = line.held
-        self.line_history.store(
-            keys, n=np.where(held[:, :, None], line.normal_next, old["n"]),
-            has=held | old["has"], eta=np.where(held, line.eta, old["eta"]))
+        """Each held Gauss point's normal and η become its history; the others lose theirs
+        (kept, a normal from an earlier visit would judge a point that came back later)."""
+        self.line_history.store(self._key(p), n=line.normal_next, has=line.held,
+                                eta=np.where(line.held, line.eta, np.nan))
 
     def begin_step(self, view, lam):
         pairs, gap, self._xt_search = self._search(view, self.s.search_margin)
@@ -451,8 +448,11 @@ class BeamToBeamContact:
         penetrating, crossed or closer than R1 + R2 (ḡ < 0, also d_bb = 0). With line
         contact an overlap is no penetration: the line carries it (only crossings count)."""
         degenerate = res.status == contact_pairs.STATUS_DEGENERATE
-        has, n_prev, _ = self._history(self._evaluated)
-        crossed = degenerate & has & (np.einsum("ij,ij->i", res.normal, n_prev) < 0.0)
+        has, n_prev, point = self._history(self._evaluated)
+        own = self._evaluation.own
+        with np.errstate(invalid="ignore"):  # NaN: no history point, the normal applies
+            far = (np.abs(own - point) > contact_pairs.HISTORY_REACH).any(axis=1)
+        crossed = degenerate & has & ~far & (np.einsum("ij,ij->i", res.normal, n_prev) < 0.0)
         if self.line is not None:
             return crossed, crossed
         return degenerate & ((res.gap < 0.0) | crossed), crossed
@@ -515,7 +515,7 @@ class BeamToBeamContact:
         p = self._evaluation.geometry[ok]
         table = np.column_stack([p, res.xi[ok], res.eta[ok], res.gap[ok],
                                  res.force[ok] * self._wp[ok], res.point1[ok], res.point2[ok]])
-        gaps = table[:, [0, 1, 4]]
+        gaps = table[self._wp[ok] > 0.0][:, [0, 1, 4]]
         if self.line is not None:
             i, j = np.nonzero(self._line.held & (self._line.weight > 0.0))
             gaps = np.concatenate([gaps, np.column_stack([self._evaluated[i],

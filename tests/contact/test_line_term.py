@@ -31,7 +31,7 @@ def alongside(drop, out="out"):
     0.01 mm apart, b's ends pressed down by ``drop`` (tests/hard/test_near_parallel.py)."""
     s = crossing_beams(2 * R + 0.01, n_a=6, n_b=6, hold="ends", displace_b=-drop, eps=1000.0,
                        angle_deg=5.0, steps=2, out=out)
-    s["contact"]["beam_to_beam"]["line_contact"] = LINE
+    s["contact"]["beam_to_beam"]["line_contact"] = dict(LINE)
     s["solver"]["min_step"] = 1e-3
     return s
 

@@ -495,9 +495,10 @@ def test_history_normal_taken_elsewhere_does_not_cross_separated_wires():
                                history_point=[[0.8, 0.0]], **kw)
     assert elsewhere.sign[0] == 1.0 and elsewhere.gap[0] == pytest.approx(0.2)
     assert elsewhere.status[0] == STATUS_INACTIVE
-    # closer than R1 + R2 the opposite normal is a crossing wherever it was taken
+    # overlapping, the normal taken elsewhere still does not apply: the gap is continuous
+    # through d = R1 + R2 (−0.2 here), no jump to −(d + R1 + R2) at first touch
     near = crossed.copy()
     near[[2, 8]] = -0.8
     close = evaluate_pairs(xt1[None], l_e, near[None], l_e, R, R,
                            history_point=[[0.8, 0.0]], **kw)
-    assert close.sign[0] == -1.0 and close.gap[0] == pytest.approx(-1.8)
+    assert close.sign[0] == 1.0 and close.gap[0] == pytest.approx(-0.2)
