@@ -48,7 +48,7 @@ class IterateRecorder:
                         xi=res.xi[keep], eta=res.eta[keep], gap=res.gap[keep],
                         force=res.force[keep] * wp[keep])
             if line is not None:
-                i, j = np.nonzero(line.held & (line.weight > 0.0) & (line.gap <= reach))
+                i, j = np.nonzero(line.weighted & (line.gap <= reach))
                 line_rows = dict(pair=pairs[i], point=j, xi=self.contact.line.xi[j],
                                  eta=line.eta[i, j], gap=line.gap[i, j],
                                  weight=line.weight[i, j], force=line.line_force[i, j])

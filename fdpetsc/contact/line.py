@@ -53,6 +53,11 @@ class LineResult(NamedTuple):
         """(m, n) Gauss points with a closest point on element 2 in its domain."""
         return np.isin(self.status, _HELD)
 
+    @property
+    def weighted(self):
+        """(m, n) held Gauss points with w_l > 0: the contact points line contact has."""
+        return self.held & (self.weight > 0.0)
+
 
 class LineRule(NamedTuple):
     """Gauss–Legendre points on element 1, the shift angles (radians) and the factor c."""

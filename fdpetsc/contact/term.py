@@ -54,6 +54,11 @@ from fdpetsc.reductions import global_min
 _CONVERGED = (contact_pairs.STATUS_ACTIVE, contact_pairs.STATUS_INACTIVE)
 
 
+def _weighted_points(res, wp):
+    """Rows holding a point contact that carries weight (w_p > 0)."""
+    return np.isin(res.status, _CONVERGED) & (wp > 0.0)
+
+
 def _keeps_history(res):
     """Pairs whose normal becomes their history normal: the converged ones, and degenerate
     ones with a normal (too close to parallel for point contact, but a crossing is still
@@ -159,6 +164,14 @@ class BeamToBeamContact:
     def _key(self, p):
         return p[:, 0] * self.n_el + p[:, 1]
 
+    def _rows(self, p):
+        """Rows of the candidates p among the candidates (sorted by key)."""
+        return np.searchsorted(self._key(self.pairs), self._key(p))
+
+    def _pair_dofs(self, p):
+        """(k, 24) centerline DOFs of the element pairs p."""
+        return np.concatenate([self.cl_dofs[p[:, 0]], self.cl_dofs[p[:, 1]]], axis=1)
+
     def _extend_pattern(self, new):
         """Add the pairs ``new`` to the pattern; True if any was not in it."""
         fresh = new[~np.isin(self._key(new), self._key(self.pattern_pairs))]
@@ -236,7 +249,7 @@ class BeamToBeamContact:
         at λ = 0.148), and a start that far off converged to a stationary point outside
         the element while the crossing inside went unseen for an iteration."""
         has, n_prev, point = self._history(p)
-        rows = np.searchsorted(self._key(self.pairs), self._key(p))
+        rows = self._rows(p)
         law, params = self._law(lam)
         out = contact_pairs.evaluate_element_pairs(
             p, lambda elements: self._xt(view, elements), self.l_e, self.radius, self.first,
@@ -255,9 +268,8 @@ class BeamToBeamContact:
     def _evaluate_line(self, view, p, lam, use_history):
         """``line.LineResult`` of the candidates p, each Gauss point's projection starting
         from its last η (as ``_evaluate``), with its own history normal."""
-        keys = self._key(p)
-        _, hist = self.line_history.lookup(keys)
-        rows = np.searchsorted(self._key(self.pairs), keys)
+        _, hist = self.line_history.lookup(self._key(p))
+        rows = self._rows(p)
         law, params = self._law(lam)
         e1, e2 = p[:, 0], p[:, 1]
         out = evaluate_line_pairs(
@@ -283,9 +295,8 @@ class BeamToBeamContact:
         w[ok] = self.line.point_weight(np.einsum("ij,ij->i", t1, t2))
         return w
 
-    def _blocks(self, rows, residual, tangent, want_K):
-        dofs = np.concatenate([self.cl_dofs[rows[:, 0]], self.cl_dofs[rows[:, 1]]], axis=1)
-        return Blocks(dofs, residual, tangent if want_K else None)
+    def _blocks(self, p, residual, tangent, want_K):
+        return Blocks(self._pair_dofs(p), residual, tangent if want_K else None)
 
     def _within_reach(self, view, dview=None, limit=0.0):
         """The candidates that may have force at this state: those whose elements moved
@@ -350,12 +361,12 @@ class BeamToBeamContact:
             line = (None if self.line is None else
                     self._evaluate_line(view, pairs, self._lam, self.s.history_normal))
         res = out.result
-        ok = np.isin(res.status, _CONVERGED) & (wp > 0.0)
+        ok = _weighted_points(res, wp)
         p = out.geometry[ok]
         gap, dgap = [res.gap[ok]], [self._gap_change(dview, p, res.xi[ok], res.eta[ok],
                                                      res.normal_next[ok])]
         if line is not None:
-            i, j = np.nonzero(line.held & (line.weight > 0.0))
+            i, j = np.nonzero(line.weighted)
             gap.append(line.gap[i, j])
             dgap.append(self._gap_change(dview, pairs[i], self.line.xi[j], line.eta[i, j],
                                          line.normal_next[i, j]))
@@ -402,7 +413,7 @@ class BeamToBeamContact:
         unique, index = np.unique(key, return_inverse=True)
         before = np.full(unique.size, np.inf)
         np.minimum.at(before, index, np.where(last.held, last.gap, np.inf).ravel())
-        after = np.where(trial.held & (trial.weight > 0.0), trial.gap, np.inf).ravel()
+        after = np.where(trial.weighted, trial.gap, np.inf).ravel()
         return np.repeat(pairs, n, axis=0), before[index], after
 
     def accept_step(self, view):
@@ -415,11 +426,11 @@ class BeamToBeamContact:
         self.history.store(self._key(self._evaluated[kept]), n=res.normal_next[kept],
                            xi=self._evaluation.own[kept])
         line_active = 0
-        gaps = [res.gap[np.isin(res.status, _CONVERGED) & (self._wp > 0.0)]]
+        gaps = [res.gap[_weighted_points(res, self._wp)]]
         if self.line is not None:
             self._store_line_history(self._evaluated, self._line)
             line_active = int(np.sum(self._line.status == contact_pairs.STATUS_ACTIVE))
-            gaps.append(self._line.gap[self._line.held & (self._line.weight > 0.0)])
+            gaps.append(self._line.gap[self._line.weighted])
         counts = np.array([self.pairs.shape[0], int(np.sum(self._wp[res.active] > 0.0)),
                            int(np.sum(res.status == contact_pairs.STATUS_DEGENERATE)),
                            int(np.sum(res.status == contact_pairs.STATUS_NOT_CONVERGED)),
@@ -481,7 +492,7 @@ class BeamToBeamContact:
     # pattern, ghosts, output -------------------------------------------------------------------
     def pattern(self):
         p = self.pattern_pairs
-        return [np.concatenate([self.cl_dofs[p[:, 0]], self.cl_dofs[p[:, 1]]], axis=1)]
+        return [self._pair_dofs(p)]
 
     def ghost_dofs(self):
         """Centerline DOFs of the candidates' e2 (read by ``evaluate``); remembered, so that
@@ -517,7 +528,7 @@ class BeamToBeamContact:
                                  res.force[ok] * self._wp[ok], res.point1[ok], res.point2[ok]])
         gaps = table[self._wp[ok] > 0.0][:, [0, 1, 4]]
         if self.line is not None:
-            i, j = np.nonzero(self._line.held & (self._line.weight > 0.0))
+            i, j = np.nonzero(self._line.weighted)
             gaps = np.concatenate([gaps, np.column_stack([self._evaluated[i],
                                                           self._line.gap[i, j]])])
         tables, gaps = self.mpi.gather(table), self.mpi.gather(gaps)
