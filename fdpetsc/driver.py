@@ -132,10 +132,6 @@ def geometry(scene_path, out=None):
 def _run_summary(scene, model, problem, stepper, status, checks, message=None, last=None):
     lay = model.layout
     wall = problem.timers.summary()
-    solve_total = wall.pop("solve_total", 0.0)
-    # SNES time not spent assembling or in contact is the linear solve (plus SNES bookkeeping).
-    inside = wall["assembly"] + wall["contact_evaluation"] + wall["contact_search"]
-    wall["linear_solve"] += max(solve_total - inside, 0.0) if solve_total else 0.0
     out = {"dofs": lay.n_dofs, "nodes": lay.n_nodes, "elements": lay.n_elements,
            "wires": model.n_wires, "ranks": _comm().getSize(), "terms": problem.term_names,
            "steps": stepper.steps_done if stepper else 0,

@@ -92,6 +92,19 @@ def build_dirichlet(model, boundary, axis=((0, 0, 0), (0, 0, 1))):
     return Dirichlet(dofs, values, rn, rot_index, np.concatenate(rot_theta)), frames
 
 
+def _exclusive_phases(seconds):
+    """A checkpoint's timers as the exclusive phases of ``Timers``: checkpoints written before
+    the phases became exclusive hold SNES's whole time as ``solve_total``; its part outside
+    assembly and contact was taken as the linear solve."""
+    seconds = dict(seconds)
+    total = seconds.pop("solve_total", None)
+    if total is not None:
+        inside = (seconds["assembly"] + seconds["contact_evaluation"]
+                  + seconds["contact_search"])
+        seconds["linear_solve"] = seconds.get("linear_solve", 0.0) + max(total - inside, 0.0)
+    return seconds
+
+
 class Problem:
     def __init__(self, comm, model, scene, extra_terms=(), timers=None, stabilization=None):
         self.comm = comm
@@ -399,5 +412,5 @@ class Problem:
             t.restore(state["terms"][f"{i:02d}"])
         asm.rebuild_pattern()
         asm.invalidate()
-        self.timers.seconds.update(state["timers"])
+        self.timers.seconds.update(_exclusive_phases(state["timers"]))
         self.timers.start = time.perf_counter() - state["wall_total"]

@@ -296,6 +296,10 @@ class LoadStepper:
         range changes by more than ``max_gap_change`` and no contact point outside the range
         enters it deeper than ``max_range_entry`` × the range (linearized); counts a limited
         iteration."""
+        with self.problem.timers.section("step_limits"):
+            self._scale_within_limits(X, Y, move_floor)
+
+    def _scale_within_limits(self, X, Y, move_floor):
         scale = 1.0
         if self.s.max_increment is not None:
             m = self._largest_move(Y, self._position_dofs)
@@ -413,7 +417,9 @@ class LoadStepper:
         U.axpy(1.0, self._dU)
         self.assembler.impose_dirichlet(U, target)
         self.snes.setConvergenceHistory(length=self.s.max_iterations + 1, reset=True)
-        with self.problem.timers.section("solve_total"):
+        # SNES's time outside the phases timed inside it is the linear solve (and SNES's
+        # bookkeeping): the Timers are exclusive.
+        with self.problem.timers.section("linear_solve"):
             self.snes.solve(None, U)
         history = [float(v) for v in self.snes.getConvergenceHistory()[0]]
         return Attempt(self.snes.getConvergedReason(), self.snes.getIterationNumber(), history,

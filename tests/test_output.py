@@ -95,6 +95,9 @@ def test_run_json(run_dir):
     assert all(v >= 0.0 for v in wall.values())
     assert wall["total"] >= wall["assembly"] and wall["total"] >= wall["output"] > 0.0
     assert wall["contact_search"] == 0.0  # no contact in this scene: no search
+    assert wall["step_limits"] == 0.0  # no solver.max_increment or gap limit: no pre-check
+    # Exclusive phases: together at most the run's wall time.
+    assert sum(v for k, v in wall.items() if k != "total") <= wall["total"]
     assert run["mallocs"] == 0
 
 
