@@ -31,11 +31,27 @@ gradient of Π_l outside the blending interval; inside it, where w_l varies, it 
 its tangent omits Φ' ∂ḡ/∂q ⊗ ∂w_l/∂q, which would make it unsymmetric. Newton converges
 linearly there, to the zero of this residual. The Gauss point's projection, like the
 point's (``_kernels.project``), keeps the first start converging inside element 2.
+
+Most pairs of a braid cross at large angles, where w_l = 0 at every Gauss point: a Gauss
+point is projected only if its tangent may be closer than α2 to one of element 2
+(``far_from_cones``). The tangent of a cubic Hermite element is a non-negative combination
+of the three control vectors of its hodograph (the Bézier form of dr/ds, s ∈ [0, l]),
+
+    dr/ds = (1 − u)² t_a + 2u (1 − u) (3 (x_b − x_a) / l − t_a − t_b) + u² t_b,   u = s/l,
+
+and on a piece [u0, u1] of the element of the three blossoms b(u0, u0), b(u0, u1),
+b(u1, u1) of that quadratic. Every tangent direction of a piece lies in the circular cone
+around the normalized sum of their unit vectors, of half-angle ρ the largest angle from that
+axis to one of them. A Gauss point whose tangent t1 makes an angle (as lines, in [0, π/2])
+of at least α2 + ρ with the axis of every piece of element 2 (less ``CONE_MARGIN``) can
+carry no line contact wherever it projects: it is reported FAR_ANGLE without a projection.
+A PED element (0.19 mm) turns its tangent by up to 13°; ``CONE_PIECES`` pieces bound its
+tangents to within ≈ 2°, against the 12° between the braid's 42° crossings and α2 = 30°.
 """
 import numba as nb
 import numpy as np
 
-from fdpetsc.beam._hermite import evaluate
+from fdpetsc.beam._hermite import evaluate, evaluate_into
 from fdpetsc.contact._kernels import (
     D_REL_TOL,
     DET_TOL,
@@ -55,6 +71,15 @@ from fdpetsc.contact._kernels import (
     signed_gap,
 )
 from fdpetsc.penalty_laws import penalty_law
+
+# A Gauss point whose tangent is at least α2 from every tangent of element 2: not projected,
+# no weight (``far_from_cones``). Line contact only: point contact never reports it.
+STATUS_FAR_ANGLE = 6
+# Pieces of element 2 bounded by their own tangent cones (``tangent_cones``).
+CONE_PIECES = 4
+# Radians given away in ``far_from_cones``: the projection may land 1e-9 of the parameter
+# range past element 2's node (XI_NODE_TOL), where the tangent leaves the cones by O(1e-9).
+CONE_MARGIN = 1e-6
 
 
 @nb.njit(cache=True)
@@ -86,13 +111,17 @@ def point_weights(cos_angle, cos1, cos2):
 
 
 @nb.njit(cache=True)
-def _project_point(r1, xt2, l2, eta, dscale):
+def _project_point(r1, xt2, l2, eta, dscale, work):
     """Newton on p(η) = −(r1 − r2(η)) · r2,η = 0 from η; Gauss–Newton (H_22 → |r2,η|²) where
-    the curvature term makes H_22 non-positive. Returns (η, code), code ACTIVE (a
-    converged minimum), OUTSIDE (left the XI_BOUND box) or NOT_CONVERGED."""
+    the curvature term makes H_22 non-positive; ``work`` (7, 4) space for its points and
+    weights. Returns (η, code), code ACTIVE (a converged minimum), OUTSIDE (left the
+    XI_BOUND box) or NOT_CONVERGED."""
+    w = work[:3]
+    r2, r2x, r2xx, dr = work[3, :3], work[4, :3], work[5, :3], work[6, :3]
     for _ in range(MAX_ITER):
-        r2, r2x, r2xx = evaluate(xt2, l2, eta)
-        dr = r1 - r2
+        evaluate_into(xt2, l2, eta, w, r2, r2x, r2xx)
+        for c in range(3):
+            dr[c] = r1[c] - r2[c]
         a2 = _dot(r2x, r2x)
         p = -_dot(dr, r2x)
         h = a2 - _dot(dr, r2xx)
@@ -125,19 +154,29 @@ def _chord_parameter(r1, xt2):
 
 @nb.njit(cache=True)
 def _gauss_point_state(xt1, l1, xt2, l2, xi, R1, R2, n_prev, use_prev, eta_hist, law,
-                       params, eta0, closed2, cos1, cos2, out):
+                       params, eta0, closed2, cos1, cos2, axes2, rho2, work, out):
     """Projection, gap, status, weight and law values of one Gauss point into ``out``:
-    [ḡ, η, f = −Φ', Φ, s, status, w_l, Φ'', n_next (3), r1 (3), r2 (3)]."""
+    [ḡ, η, f = −Φ', Φ, s, status, w_l, Φ'', n_next (3), r1 (3), r2 (3)]; FAR_ANGLE
+    (ḡ = +∞, η = NaN, w_l = 0) if its tangent is far from element 2's cones (axes2, rho2);
+    ``work`` (7, 4) the projection's (``_project_point``)."""
     r1, r1x, _ = evaluate(xt1, l1, xi)
+    if far_from_cones(r1x, axes2, rho2, np.arccos(cos2)):
+        out[:] = 0.0
+        out[0] = np.inf
+        out[1] = np.nan
+        out[5] = float(STATUS_FAR_ANGLE)
+        out[11:14] = r1
+        return
     dscale = D_REL_TOL * (l1 + l2)
-    starts = np.array([eta0, _chord_parameter(r1, xt2), 0.0, -1.0, 1.0])
+    chord = _chord_parameter(r1, xt2)
     status = STATUS_NOT_CONVERGED
-    eta = starts[1]
+    eta = chord
     seen_outside = False
-    for k in range(starts.shape[0]):  # inside element 2 first, as ``_kernels.project``
-        if not np.isfinite(starts[k]):
+    for k in range(5):  # inside element 2 first, as ``_kernels.project``
+        start = (eta0, chord, 0.0, -1.0, 1.0)[k]
+        if not np.isfinite(start):
             continue
-        e, code = _project_point(r1, xt2, l2, starts[k], dscale)
+        e, code = _project_point(r1, xt2, l2, start, dscale, work)
         if code == STATUS_ACTIVE:
             if abs(e) <= 1.0 + XI_NODE_TOL:
                 eta, status = e, STATUS_ACTIVE
@@ -161,10 +200,59 @@ def _gauss_point_state(xt1, l1, xt2, l2, xi, R1, R2, n_prev, use_prev, eta_hist,
         phi, dphi, ddphi = penalty_law(law, params, g)
         if w == 0.0 or (dphi == 0.0 and ddphi == 0.0):
             status = STATUS_INACTIVE
-    out[:8] = np.array([g, eta, -dphi, phi, s, float(status), w, ddphi])
+    for k, v in enumerate((g, eta, -dphi, phi, s, float(status), w, ddphi)):
+        out[k] = v
     out[8:11] = s * n
     out[11:14] = r1
     out[14:17] = r2
+
+
+@nb.njit(cache=True)
+def tangent_cones(xt, l_e, pieces):
+    """(axes (pieces, 3), ρ (pieces,)) of cones holding the tangents of the element's equal
+    pieces in u (module docstring); ρ = π: no bound."""
+    c = np.empty((3, 3))
+    for k in range(3):
+        c[0, k] = xt[3 + k]
+        c[1, k] = 3.0 * (xt[6 + k] - xt[k]) / l_e - xt[3 + k] - xt[9 + k]
+        c[2, k] = xt[9 + k]
+    axes = np.zeros((pieces, 3))
+    rho = np.zeros(pieces)
+    b = np.empty((3, 3))
+    for p in range(pieces):
+        u0, u1 = p / pieces, (p + 1) / pieces
+        for i in range(3):
+            s, t = (u0, u0) if i == 0 else ((u0, u1) if i == 1 else (u1, u1))
+            for k in range(3):
+                b[i, k] = ((1.0 - s) * (1.0 - t) * c[0, k]
+                           + ((1.0 - s) * t + s * (1.0 - t)) * c[1, k] + s * t * c[2, k])
+        for i in range(3):
+            norm = np.sqrt(_dot(b[i], b[i]))
+            if norm > 0.0:
+                b[i] /= norm
+                axes[p] += b[i]
+        norm = np.sqrt(_dot(axes[p], axes[p]))
+        if norm == 0.0:
+            rho[p] = np.pi
+            continue
+        axes[p] /= norm
+        for i in range(3):
+            if _dot(b[i], b[i]) > 0.0:
+                cosine = _dot(axes[p], b[i])
+                rho[p] = np.pi if cosine <= 0.0 else max(rho[p], np.arccos(min(cosine, 1.0)))
+    return axes, rho
+
+
+@nb.njit(cache=True)
+def far_from_cones(t1, axes, rho, angle2):
+    """Whether the direction t1 makes an angle (as lines) of at least ``angle2`` with every
+    direction in the cones (``tangent_cones``)."""
+    n1 = np.sqrt(_dot(t1, t1))
+    for p in range(rho.shape[0]):
+        line_angle = np.arccos(min(abs(_dot(t1, axes[p])) / n1, 1.0))
+        if line_angle - rho[p] < angle2 - CONE_MARGIN:
+            return False
+    return True
 
 
 @nb.njit(cache=True)
@@ -172,11 +260,14 @@ def line_states_kernel(xt1, l1, xt2, l2, R1, R2, n_prev, use_prev, eta_hist, law
                        eta0, closed2, gauss_xi, cos1, cos2, out):
     """``_gauss_point_state`` of every Gauss point ``gauss_xi`` (n,) of m pairs:
     n_prev (m, n, 3), use_prev, eta_hist, eta0 (m, n), out (m, n, 17)."""
+    work = np.empty((7, 4))
     for i in range(xt1.shape[0]):
+        axes2, rho2 = tangent_cones(xt2[i], l2[i], CONE_PIECES)
         for j in range(gauss_xi.shape[0]):
             _gauss_point_state(xt1[i], l1[i], xt2[i], l2[i], gauss_xi[j], R1[i], R2[i],
                                n_prev[i, j], use_prev[i, j], eta_hist[i, j], law, params,
-                               eta0[i, j], closed2[i], cos1, cos2, out[i, j])
+                               eta0[i, j], closed2[i], cos1, cos2, axes2, rho2, work,
+                               out[i, j])
 
 
 @nb.njit(cache=True)

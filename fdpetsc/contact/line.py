@@ -32,7 +32,10 @@ class LineResult(NamedTuple):
     point1, point2 (m, n, 3) r1(ξ_j), r2(η_j)
     status (m, n)           ``_kernels`` STATUS_* code of each Gauss point: ACTIVE,
                             INACTIVE (held: converged inside element 2, no force or
-                            w_l = 0), OUTSIDE, DEGENERATE (d = 0), NOT_CONVERGED
+                            w_l = 0), OUTSIDE, DEGENERATE (d = 0), NOT_CONVERGED, or
+                            ``_line_kernels.STATUS_FAR_ANGLE`` (not projected: its
+                            tangent is at least α2 from every tangent of element 2;
+                            ḡ = +∞, η = NaN)
     """
 
     active: np.ndarray

@@ -146,3 +146,86 @@ def test_blending_weights():
     w = rule.point_weight(np.cos(np.radians([12.5, 17.5])))
     np.testing.assert_allclose(w, [0.5 - 0.5 * math.cos(math.pi / 4),
                                    0.5 + 0.5 * math.cos(math.pi / 4)], atol=1e-12)
+
+
+
+def _unit_tangents(xt, l_e, s):
+    from tests.contact.test_pairs import hermite
+    t = np.array([hermite(xt, l_e, x)[1] for x in s])
+    return t / np.linalg.norm(t, axis=1)[:, None]
+
+
+@pytest.mark.parametrize("bend", [0.02, 0.1, 0.3, 0.8])
+def test_the_tangent_cones_hold_every_tangent_of_their_piece(bend):
+    """Each of the ``tangent_cones`` holds the tangents of its piece of the element (sampled
+    at 51 points per piece), and they shrink with the piece."""
+    from fdpetsc.contact._line_kernels import tangent_cones
+    rng = np.random.default_rng(11)
+    for _ in range(20):
+        xt = curved_element(rng, np.zeros(3), rng.normal(size=3), 1.3, bend)
+        for pieces in (1, 4):
+            axes, rho = tangent_cones(xt, 1.3, pieces)
+            for p in range(pieces):
+                u = np.linspace(p / pieces, (p + 1) / pieces, 51)
+                t = _unit_tangents(xt, 1.3, 2.0 * u - 1.0)
+                if rho[p] < np.pi:
+                    assert np.arccos(np.clip(t @ axes[p], -1, 1)).max() <= rho[p] + 1e-12
+        if bend <= 0.1:
+            assert tangent_cones(xt, 1.3, 4)[1].max() < tangent_cones(xt, 1.3, 1)[1][0]
+
+
+def test_straight_element_cones_rule_out_tangents_exactly_from_the_shift_angle():
+    from fdpetsc.contact._line_kernels import far_from_cones, tangent_cones
+    alpha2 = math.radians(30.0)
+    axes, rho = tangent_cones(straight([0, 0, 0], [1, 0, 0]), 1.0, 4)
+    assert np.allclose(rho, 0.0, atol=1e-7)
+    for angle, far in ((29.9, False), (30.1, True), (150.1, False), (149.9, True), (90, True)):
+        a = math.radians(angle)
+        t = np.array([math.cos(a), math.sin(a), 0.0]) * 2.5  # the length does not matter
+        assert far_from_cones(t, axes, rho, alpha2) == far
+
+
+@pytest.mark.parametrize("bend,at_least", [(0.02, 0.6), (0.1, 0.3), (0.3, 0.0)])
+def test_gauss_points_skipped_would_carry_no_weight(bend, at_least):
+    """The Gauss points ``line_states_kernel`` skips (FAR_ANGLE, ḡ = +∞, not held) are
+    points whose tangent is at least α2 from every sampled tangent of element 2, and that
+    projected one by one without the cones get w_l = 0; the others get the state of that
+    projection. Crossings at 0–90°: at the bend of a PED element (≈ 0.02 here) most points
+    of the crossings steeper than α2 are skipped."""
+    from fdpetsc.contact import _line_kernels as lk
+    rng = np.random.default_rng(3)
+    rule = LineRule.of(8, (20, 30), 1.0)
+    c1, c2 = np.cos(rule.shift_angles)
+    angles = np.linspace(0.0, 90.0, 31)
+    xt1, xt2 = [], []
+    for angle in angles:
+        a = math.radians(angle)
+        xt1.append(curved_element(rng, np.zeros(3), np.array([1.0, 0.0, 0.0]), 2.0, bend))
+        xt2.append(curved_element(rng, np.array([0.0, 0.0, 0.55]),
+                                  np.array([math.cos(a), math.sin(a), 0.0]), 2.0, bend))
+    xt1, xt2 = np.array(xt1), np.array(xt2)
+    res = evaluate_line_pairs(xt1, 2.0, xt2, 2.0, R, R, rule, law=LAW_LINEAR, params=[EPS])
+    far = res.status == lk.STATUS_FAR_ANGLE
+    assert not res.held[far].any() and np.isinf(res.gap[far]).all()
+    no_cones = (np.zeros((1, 3)), np.full(1, np.pi))  # a cone that bounds nothing
+    params = np.array([EPS])
+    s = np.linspace(-1.0, 1.0, 201)
+    for i in range(angles.size):
+        t2 = _unit_tangents(xt2[i], 2.0, s)
+        for j, xi in enumerate(rule.xi):
+            out = np.empty(17)
+            lk._gauss_point_state(xt1[i], 2.0, xt2[i], 2.0, xi, R, R, np.zeros(3), False,
+                                  np.nan, LAW_LINEAR, params, np.nan, False, c1, c2,
+                                  *no_cones, np.empty((7, 4)), out)
+            assert out[5] != lk.STATUS_FAR_ANGLE
+            if far[i, j]:
+                t1 = _unit_tangents(xt1[i], 2.0, [xi])[0]
+                assert np.arccos(np.clip(np.abs(t2 @ t1), 0, 1)).min() >= rule.shift_angles[1]
+                assert out[6] == 0.0
+            else:
+                assert out[5] == res.status[i, j] and out[6] == res.weight[i, j]
+                assert out[0] == res.gap[i, j] and out[1] == res.eta[i, j]
+    steep = angles >= 35.0
+    assert far[steep].mean() >= at_least
+    assert not far[angles <= 25.0].any() or bend > 0.1
+    assert res.weight.max() > 0.0  # some points carry line contact
