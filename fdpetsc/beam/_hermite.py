@@ -13,6 +13,22 @@ CENTERLINE_DOFS = np.array([0, 1, 2, 6, 7, 8, 9, 10, 11, 15, 16, 17], dtype=np.i
 
 
 @nb.njit(cache=True)
+def weights_into(xi, l_e, n, d1, d2):
+    """n, d1, d2 (4,) ← the weights of [x_a, t_a, x_b, t_b] in r(ξ) and in its first and
+    second ξ-derivatives (no allocation)."""
+    h = 0.5 * l_e
+    n[0] = 0.25 * (2.0 - 3.0 * xi + xi**3)
+    n[1] = h * 0.25 * (1.0 - xi - xi**2 + xi**3)
+    n[2] = 0.25 * (2.0 + 3.0 * xi - xi**3)
+    n[3] = h * 0.25 * (-1.0 - xi + xi**2 + xi**3)
+    first_derivative_weights(xi, l_e, d1)
+    d2[0] = 1.5 * xi
+    d2[1] = h * 0.25 * (-2.0 + 6.0 * xi)
+    d2[2] = -1.5 * xi
+    d2[3] = h * 0.25 * (2.0 + 6.0 * xi)
+
+
+@nb.njit(cache=True)
 def first_derivative_weights(xi, l_e, d1):
     """d1 (4,) ← the weights of [x_a, t_a, x_b, t_b] in dr/dξ (no allocation: the beam
     kernel calls this at every force point of every element)."""
@@ -26,19 +42,10 @@ def first_derivative_weights(xi, l_e, d1):
 @nb.njit(cache=True)
 def shape(xi, l_e):
     """Weights (4,) of [x_a, t_a, x_b, t_b] in r(ξ) and their first and second ξ-derivatives."""
-    h = 0.5 * l_e
     n = np.empty(4)
     d1 = np.empty(4)
     d2 = np.empty(4)
-    n[0] = 0.25 * (2.0 - 3.0 * xi + xi**3)
-    n[1] = h * 0.25 * (1.0 - xi - xi**2 + xi**3)
-    n[2] = 0.25 * (2.0 + 3.0 * xi - xi**3)
-    n[3] = h * 0.25 * (-1.0 - xi + xi**2 + xi**3)
-    first_derivative_weights(xi, l_e, d1)
-    d2[0] = 1.5 * xi
-    d2[1] = h * 0.25 * (-2.0 + 6.0 * xi)
-    d2[2] = -1.5 * xi
-    d2[3] = h * 0.25 * (2.0 + 6.0 * xi)
+    weights_into(xi, l_e, n, d1, d2)
     return n, d1, d2
 
 
@@ -63,16 +70,29 @@ def points(xt, l_e, xi):
 
 
 @nb.njit(cache=True)
-def evaluate(xt, l_e, xi):
-    """Centerline point r(ξ) and dr/dξ, d²r/dξ² for the element DOFs ``xt`` (12,)."""
-    n, d1, d2 = shape(xi, l_e)
-    r = np.zeros(3)
-    r1 = np.zeros(3)
-    r2 = np.zeros(3)
+def evaluate_into(xt, l_e, xi, w, r, r1, r2):
+    """r, r1, r2 (3,) ← the centerline point r(ξ) and dr/dξ, d²r/dξ² of the element DOFs
+    ``xt`` (12,); w (3, 4) is work space for the weights. Without allocation: the
+    closest-point projections call it at every Newton iterate, where allocating its arrays
+    took 95 % of the time (316 against 16 ns per call)."""
+    weights_into(xi, l_e, w[0], w[1], w[2])
+    for c in range(3):
+        r[c] = 0.0
+        r1[c] = 0.0
+        r2[c] = 0.0
     for j in range(4):
         for c in range(3):
             v = xt[3 * j + c]
-            r[c] += n[j] * v
-            r1[c] += d1[j] * v
-            r2[c] += d2[j] * v
+            r[c] += w[0, j] * v
+            r1[c] += w[1, j] * v
+            r2[c] += w[2, j] * v
+
+
+@nb.njit(cache=True)
+def evaluate(xt, l_e, xi):
+    """Centerline point r(ξ) and dr/dξ, d²r/dξ² for the element DOFs ``xt`` (12,)."""
+    r = np.empty(3)
+    r1 = np.empty(3)
+    r2 = np.empty(3)
+    evaluate_into(xt, l_e, xi, np.empty((3, 4)), r, r1, r2)
     return r, r1, r2

@@ -42,7 +42,7 @@ and the contact force magnitude is f_c = −Φ'(ḡ) (= −ε_p ⟨ḡ⟩ ≥ 0 
 import numba as nb
 import numpy as np
 
-from fdpetsc.beam._hermite import evaluate, shape
+from fdpetsc.beam._hermite import evaluate, evaluate_into, shape
 from fdpetsc.penalty_laws import LAW_LINEAR, LAW_LINEAR_QUADRATIC, penalty_law  # noqa: F401
 
 # Status codes of a pair. Only ACTIVE pairs contribute residual and tangent.
@@ -127,16 +127,22 @@ def chord_start(xt1, xt2):
 
 
 @nb.njit(cache=True)
-def _newton(xt1, l1, xt2, l2, xi, eta, dscale):
-    """Newton on p(ξ, η) = 0 from one start point.
+def _newton(xt1, l1, xt2, l2, xi, eta, dscale, work):
+    """Newton on p(ξ, η) = 0 from one start point; ``work`` (10, 4) space for the points
+    and weights (``project``'s, reused by every start).
 
     Returns (ξ, η, code, iterations), code ∈ {ACTIVE (= converged), OUTSIDE (left the
     XI_BOUND box), DEGENERATE (det test failed), NOT_CONVERGED}.
     """
+    w = work[:3]
+    r1, r1x, r1xx = work[3, :3], work[4, :3], work[5, :3]
+    r2, r2x, r2xx = work[6, :3], work[7, :3], work[8, :3]
+    dr = work[9, :3]
     for it in range(MAX_ITER):
-        r1, r1x, r1xx = evaluate(xt1, l1, xi)
-        r2, r2x, r2xx = evaluate(xt2, l2, eta)
-        dr = r1 - r2
+        evaluate_into(xt1, l1, xi, w, r1, r1x, r1xx)
+        evaluate_into(xt2, l2, eta, w, r2, r2x, r2xx)
+        for c in range(3):
+            dr[c] = r1[c] - r2[c]
         p1 = _dot(dr, r1x)
         p2 = -_dot(dr, r2x)
         a1 = _dot(r1x, r1x)
@@ -199,13 +205,15 @@ def project(xt1, l1, xt2, l2, xi0, eta0):
             starts[k, 0] = a
             starts[k, 1] = b
             k += 1
+    work = np.empty((10, 4))
     total = 0
     seen_degenerate = False
     seen_outside = False
     found = False
     xf, ef = 0.0, 0.0
     for i in range(k):
-        xi, eta, code, its = _newton(xt1, l1, xt2, l2, starts[i, 0], starts[i, 1], dscale)
+        xi, eta, code, its = _newton(xt1, l1, xt2, l2, starts[i, 0], starts[i, 1], dscale,
+                                     work)
         total += its
         if code == STATUS_ACTIVE:
             if abs(xi) <= 1.0 + XI_NODE_TOL and abs(eta) <= 1.0 + XI_NODE_TOL:

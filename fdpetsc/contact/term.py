@@ -353,23 +353,26 @@ class BeamToBeamContact:
         if self._evaluation is None:
             return np.zeros(0), np.zeros(0)
         pairs = self._within_reach(view, dview, limit)
-        if pairs.shape[0] == self._evaluated.shape[0]:
-            out, wp, line = self._evaluation, self._wp, self._line
-        else:
-            out = self._evaluate(view, pairs, self._lam, self.s.history_normal)
-            wp = self._point_weights(view, out)
+        # A superset of the rows the iterate evaluated at this state: only the others are new.
+        extra = pairs[~np.isin(self._key(pairs), self._key(self._evaluated))]
+        parts = [(self._evaluated, self._evaluation, self._wp, self._line)]
+        if extra.size:
+            out = self._evaluate(view, extra, self._lam, self.s.history_normal)
             line = (None if self.line is None else
-                    self._evaluate_line(view, pairs, self._lam, self.s.history_normal))
-        res = out.result
-        ok = _weighted_points(res, wp)
-        p = out.geometry[ok]
-        gap, dgap = [res.gap[ok]], [self._gap_change(dview, p, res.xi[ok], res.eta[ok],
-                                                     res.normal_next[ok])]
-        if line is not None:
-            i, j = np.nonzero(line.weighted)
-            gap.append(line.gap[i, j])
-            dgap.append(self._gap_change(dview, pairs[i], self.line.xi[j], line.eta[i, j],
-                                         line.normal_next[i, j]))
+                    self._evaluate_line(view, extra, self._lam, self.s.history_normal))
+            parts.append((extra, out, self._point_weights(view, out), line))
+        gap, dgap = [], []
+        for rows, out, wp, line in parts:
+            res = out.result
+            ok = _weighted_points(res, wp)
+            gap.append(res.gap[ok])
+            dgap.append(self._gap_change(dview, out.geometry[ok], res.xi[ok], res.eta[ok],
+                                         res.normal_next[ok]))
+            if line is not None:
+                i, j = np.nonzero(line.weighted)
+                gap.append(line.gap[i, j])
+                dgap.append(self._gap_change(dview, rows[i], self.line.xi[j], line.eta[i, j],
+                                             line.normal_next[i, j]))
         return np.concatenate(gap), np.concatenate(dgap)
 
     def _gap_change(self, dview, p, xi, eta, normal):

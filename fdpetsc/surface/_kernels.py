@@ -92,11 +92,16 @@ def tube_contact(code, params, xt, l_e, R, lam, a, e, length, law, law_params, x
     energy = np.zeros(ne)
     grad = np.empty(3)
     hess = np.empty((3, 3))
+    # Work space of the centerline points (no allocation per Gauss point).
+    w3 = np.empty((3, 4))
+    n = w3[0]
+    x, x1, x2 = np.empty(3), np.empty(3), np.empty(3)
+    rel = np.empty(3)
     for k in range(ne):
         for q in range(ng):
-            n, _, _ = _hermite.shape(xg[q], l_e[k])
-            x, _, _ = _hermite.evaluate(xt[k], l_e[k], xg[q])
-            rel = x - a
+            _hermite.evaluate_into(xt[k], l_e[k], xg[q], w3, x, x1, x2)
+            for c in range(3):
+                rel[c] = x[c] - a[c]
             X = rel[0] * e[0] + rel[1] * e[1] + rel[2] * e[2]
             rho2 = rel[0] ** 2 + rel[1] ** 2 + rel[2] ** 2 - X * X
             # Outside the axial extent there is no surface; on the axis the normal is undefined

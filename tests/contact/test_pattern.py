@@ -218,9 +218,10 @@ def test_iterates_skip_only_candidates_out_of_force_range(tmp_path):
                                      pattern[:, 0] * term.n_el + pattern[:, 1])).sum()))
         assert np.array_equal(within.dofs, every.dofs) and within.dofs.shape[0] > 0
         # the same points; the projections started from different points (each evaluation
-        # starts from the last one's), so equal to the round-off of the projection
-        np.testing.assert_allclose(within.r, every.r, rtol=0, atol=1e-12 * np.abs(every.r).max())
-        np.testing.assert_allclose(within.K, every.K, rtol=0, atol=1e-12 * np.abs(every.K).max())
+        # starts from the last one's), so equal to the round-off of the projection (1.3e-12
+        # of the largest entry on one machine, 1e-12 on another)
+        np.testing.assert_allclose(within.r, every.r, rtol=0, atol=1e-11 * np.abs(every.r).max())
+        np.testing.assert_allclose(within.K, every.K, rtol=0, atol=1e-11 * np.abs(every.K).max())
         term.pattern_pairs = pattern  # undo the pattern's growth
     # Unmoved: the candidates whose gap bound is already in the force range (slack ≤ 0),
     # fewer than the pattern's; then more the further the wires moved.
