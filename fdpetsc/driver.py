@@ -223,7 +223,7 @@ def run(scene_path, out=None, restart=False):
             fields = problem.nodal_fields()
             monitors = problem.monitors(fields) if fields is not None else {}
             output.write_step(rec.step, rec.load_factor, rec.iterations, rec.wall_s, fields, monitors,
-                              attrs=problem.step_attrs() if rec.step else {})
+                              attrs=stepper.step_attrs() if rec.step else {})
             output.write_summary(_run_summary(scene, model, problem, stepper, "running", checks))
             # After the step's output: the checkpoint never names a step not fully written.
             checkpoint.save(out_dir, digest, problem, stepper)

@@ -70,6 +70,11 @@ def solver_options(settings, symmetric):
     if "pc_type" not in scene:
         package = effective("pc_factor_mat_solver_type", opts["pc_factor_mat_solver_type"])
         opts["pc_type"] = factorization(symmetric, package)
+    if opts["pc_type"] == "cholesky" and "mat_mumps_icntl_13" not in scene:
+        # MUMPS factors the root front itself instead of with ScaLAPACK, so that INFOG(12)
+        # counts the negative pivots of the whole matrix on any number of ranks (what PETSc's
+        # MatGetInertia requires); the PED's factorization took 1.00 s on 2 ranks either way.
+        opts["mat_mumps_icntl_13"] = 1
     if (effective("snes_linesearch_type", settings.line_search) in SECANT_LINE_SEARCHES
             and "snes_linesearch_maxstep" not in user and "snes_linesearch_maxstep" not in scene):
         opts["snes_linesearch_maxstep"] = 1.0
@@ -235,15 +240,40 @@ class LoadStepper:
         self.clean_relaxations = 0
         self.steps_done = 0
         self.dlam = 1.0 / settings.steps  # the next increment Δλ
+        # Negative pivots of the last converged step's tangent (``_count_negative_pivots``).
+        self.negative_pivots = None
 
     def linear_solver(self):
-        """What factors the Jacobian: KSP and PC types and the factorization package."""
+        """What factors the Jacobian: KSP and PC types and the factorization package; with
+        MUMPS LDLᵀ the last converged step's ``negative_pivots``."""
         ksp = self.snes.getKSP()
         pc = ksp.getPC()
         out = {"ksp_type": ksp.getType(), "pc_type": pc.getType()}
         if pc.getType() in ("lu", "cholesky"):
             out["package"] = pc.getFactorSolverType()
+        if self.negative_pivots is not None:
+            out["negative_pivots"] = self.negative_pivots
         return out
+
+    def _count_negative_pivots(self):
+        """The negative pivots of the last factorization if it was MUMPS LDLᵀ (INFOG(12)),
+        else None. By Sylvester's law of inertia they are the negative eigenvalues of that
+        Jacobian: those of the tangent on the free DOFs (the Dirichlet rows and columns are
+        unit rows and columns). After a converged step the last factorization is the
+        tangent at its last Newton iterate before the converged one, or, for a step that the
+        tangent predictor solved (no iteration), at the step's start state."""
+        pc = self.snes.getKSP().getPC()
+        if pc.getType() != "cholesky" or pc.getFactorSolverType() != "mumps":
+            return None
+        return int(pc.getFactorMatrix().getMumpsInfog(12))
+
+    def step_attrs(self):
+        """The Problem's per-step figures and, with MUMPS LDLᵀ, ``tangent_negative_pivots``
+        of the last converged step (log line, results.h5 attributes)."""
+        attrs = self.problem.step_attrs()
+        if self.negative_pivots is not None:
+            attrs["tangent_negative_pivots"] = self.negative_pivots
+        return attrs
 
     # SNES callbacks -------------------------------------------------------------------------
     def _residual(self, snes, X, F):
@@ -602,10 +632,11 @@ class LoadStepper:
                 wall = time.perf_counter() - t0
                 rec = StepRecord(step, target, dlam_prev, its, history[-1] if history else 0.0,
                                  consecutive_cuts, wall, history)
-                note = "".join(f"  {k} {v:.4g}" for k, v in self.problem.step_attrs().items())
+                before, self.negative_pivots = self.negative_pivots, self._count_negative_pivots()
+                note = "".join(f"  {k} {v:.4g}" for k, v in self.step_attrs().items())
                 self.log(f"step {step:4d}  λ = {target:.6f}  Δλ = {dlam_prev:.3e}  "
                          f"iterations {its:2d}  |R| = {rec.residual:.3e}  {wall:.2f} s{note}")
-                for warning in self.problem.step_warnings():
+                for warning in self.problem.step_warnings() + self._stability_warnings(before):
                     self.log(f"step {step:4d}  warning: {warning}")
                 consecutive_cuts = 0
                 # How hard the increment was: the relaxation repeats do not count.
@@ -636,6 +667,16 @@ class LoadStepper:
                         f"the increment would be {new:.3e}, {limit}", step, self.lam)
                 dlam = new
         return step
+
+    def _stability_warnings(self, before):
+        """A warning when the tangent has more negative eigenvalues than at the last step."""
+        n = self.negative_pivots
+        if n is None or n <= (before or 0):
+            return []
+        return [f"the tangent has {n} negative eigenvalue(s) (LDLᵀ negative pivots; "
+                f"{before or 0} at the step before): this state is no stable equilibrium "
+                "(a buckling mode, or contacts held in an unstable configuration), and "
+                "Newton may stall from here (docs/solver.md)"]
 
     @property
     def finished(self):

@@ -162,5 +162,35 @@ def test_run_json_names_the_factorization(tmp_path, loads, pc_type):
 
     path = write_scene(tmp_path, cantilever(4, steps=2, out=str(tmp_path / "out"), **loads))
     assert run_inprocess("run", path) == 0
+    # LDLᵀ counts the tangent's negative eigenvalues: none for a stable cantilever.
     assert read_run(tmp_path / "out")["linear_solver"] == {
-        "ksp_type": "preonly", "pc_type": pc_type, "package": "mumps"}
+        "ksp_type": "preonly", "pc_type": pc_type, "package": "mumps",
+        **({"negative_pivots": 0} if pc_type == "cholesky" else {})}
+
+
+def test_negative_pivots_count_the_buckling_modes_of_a_compressed_column(tmp_path, capsys):
+    """A straight cantilever (EI = 1, L = 1, round, L/R = 1000) compressed along its axis
+    stays straight, and its tangent has as many negative eigenvalues as buckling modes below
+    the load: none below Euler's P_cr = π² EI / (4 L²), two (one per bending plane) between
+    P_cr and the second mode at 9 P_cr. Each step here is solved by the tangent predictor (a
+    linear axial response), so the last tangent factored in step k is the one at the start
+    state, λ P = 0, 0.4, 0.8, 1.2 P_cr. The run reports the count per step and warns when
+    it grows."""
+    import h5py
+
+    from tests.conftest import read_run, run_inprocess
+
+    p_cr = np.pi**2 / 4.0
+    scene = cantilever(8, steps=4, grow_factor=1.0, out=str(tmp_path / "out"))
+    scene["loads"] = [{"set": "tip", "force": [-1.6 * p_cr, 0.0, 0.0]}]  # λ P = 0.4 … 1.6 P_cr
+    assert run_inprocess("run", write_scene(tmp_path, scene)) == 0
+    with h5py.File(tmp_path / "out" / "results.h5", "r") as h5:
+        steps = h5["steps"]
+        counts = [int(steps[f"{k:06d}"].attrs["tangent_negative_pivots"]) for k in (1, 2, 3, 4)]
+        iterations = [int(steps[f"{k:06d}"].attrs["newton_iterations"]) for k in (1, 2, 3, 4)]
+    assert iterations == [0, 0, 0, 0]
+    assert counts == [0, 0, 0, 2]
+    assert read_run(tmp_path / "out")["linear_solver"]["negative_pivots"] == 2
+    log = capsys.readouterr().out
+    assert log.count("the tangent has 2 negative eigenvalue(s)") == 1
+    assert "step    4  warning: the tangent has 2 negative eigenvalue(s)" in log
