@@ -2,9 +2,9 @@
 
 The braid of ``common.BRAIDS`` is stretched by ``--displace`` mm in ``--steps`` load steps
 from the reference state (the tensile case's contact law, ``solver.max_increment`` 0.05 mm).
-The run's own Timers give, per Newton iteration, element assembly, contact evaluation and
-the linear solve (SNES time outside assembly and contact: MUMPS factorizations and solves,
-SNES bookkeeping), and per step the contact search; with the pattern counters of the
+The run's own Timers give, per Newton iteration, element assembly, contact evaluation, the
+step limits (``max_increment``'s pre-check) and the linear solve (the rest of the solve:
+MUMPS factorizations and solves, SNES bookkeeping), and per step the contact search; with the pattern counters of the
 contact Term (pairs in the pattern, in-step growths, re-solves) and the Jacobian's mallocs.
 ``--full-pattern`` puts every box candidate into the pattern, for the comparison;
 ``--options`` sets PETSc options of the solve (``solver.petsc_options``).
@@ -44,7 +44,8 @@ def measure(name, displace=0.1, steps=2, full_pattern=False, petsc_options=None)
     # one residual, Jacobian, factorization and solve more than its Newton iterations.
     evaluations = stepper.total_iterations + stepper.steps_done + stepper.total_cuts + st["re_solves"]
     contact = w["contact_evaluation"] + w["contact_search"]
-    rest = wall - w["assembly"] - contact  # MUMPS, SNES and the load stepper itself
+    # MUMPS, SNES and the load stepper itself
+    rest = wall - w["assembly"] - contact - w["step_limits"]
     mpi = PETSc.COMM_WORLD.tompi4py()
     return {"name": name, "ranks": PETSc.COMM_WORLD.getSize(), "dofs": model.layout.n_dofs,
             "full_pattern": full_pattern, "steps": stepper.steps_done, "cuts": stepper.total_cuts,
@@ -53,6 +54,7 @@ def measure(name, displace=0.1, steps=2, full_pattern=False, petsc_options=None)
             "residual_histories": [r.residual_history for r in records], "solve_s": wall,
             "per_iteration_s": {"assembly": w["assembly"] / evaluations,
                                 "contact_evaluation": w["contact_evaluation"] / evaluations,
+                                "step_limits": w["step_limits"] / evaluations,
                                 "linear_solve": rest / evaluations,
                                 "whole": wall / evaluations},
             "contact_search_per_step_s": w["contact_search"] / max(st["searches"], 1),
@@ -71,7 +73,8 @@ def report(r):
             f"{r['cuts']} cuts, {r['newton_iterations']} Newton iterations {r['iterations_per_step']}, "
             f"{r['solve_s']:.2f} s",
             f"  per iteration: assembly {1e3 * p['assembly']:.1f} ms, contact evaluation "
-            f"{1e3 * p['contact_evaluation']:.1f} ms, linear solve and SNES "
+            f"{1e3 * p['contact_evaluation']:.1f} ms, step limits {1e3 * p['step_limits']:.1f} ms, "
+            f"linear solve and SNES "
             f"{1e3 * p['linear_solve']:.1f} ms, whole (with the search) {1e3 * p['whole']:.1f} ms "
             f"= {ratio:.2f} × linear",
             f"  contact: search {1e3 * r['contact_search_per_step_s']:.1f} ms per search "

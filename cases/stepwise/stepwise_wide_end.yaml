@@ -28,8 +28,10 @@
 # driven into each other by every Newton step, a point contact with no stiffness in the
 # flat valley of their distance. Line contact below 20°, blended up to 30° (the braid's
 # crossings start at 42°), 16 Gauss points per element (≈ 12 µm apart).
-# Status: not yet run to λ = 1 (docs/validation.md); it continues from its checkpoint
-# with `fdpetsc run cases/stepwise/stepwise_wide_end.yaml --np 2 --restart`.
+# Status: not yet run to λ = 1 (docs/validation.md): it reached λ = 0.319 with line contact
+# added at step 87; run from λ = 0 with it (2026-12-23) it stalls at λ = 0.175, in rings of
+# near-parallel wires. A stopped run continues from its checkpoint with
+# `fdpetsc run cases/stepwise/stepwise_wide_end.yaml --np 2 --restart`.
 title: stepwise compression (PED, braiding angle 137.6°, held at its wide end)
 braid:
   wires_per_family: 24

@@ -92,7 +92,8 @@ def tube_contact(code, params, xt, l_e, R, lam, a, e, length, law, law_params, x
     energy = np.zeros(ne)
     grad = np.empty(3)
     hess = np.empty((3, 3))
-    # Work space of the centerline points (no allocation per Gauss point).
+    # Work space of the centerline points, no allocation per Gauss point; evaluate_into
+    # leaves the shape weights N of the point in w3[0].
     w3 = np.empty((3, 4))
     n = w3[0]
     x, x1, x2 = np.empty(3), np.empty(3), np.empty(3)
