@@ -70,11 +70,6 @@ def solver_options(settings, symmetric):
     if "pc_type" not in scene:
         package = effective("pc_factor_mat_solver_type", opts["pc_factor_mat_solver_type"])
         opts["pc_type"] = factorization(symmetric, package)
-    if opts["pc_type"] == "cholesky" and "mat_mumps_icntl_13" not in scene:
-        # MUMPS factors the root front itself instead of with ScaLAPACK, so that INFOG(12)
-        # counts the negative pivots of the whole matrix on any number of ranks (what PETSc's
-        # MatGetInertia requires); the PED's factorization took 1.00 s on 2 ranks either way.
-        opts["mat_mumps_icntl_13"] = 1
     if (effective("snes_linesearch_type", settings.line_search) in SECANT_LINE_SEARCHES
             and "snes_linesearch_maxstep" not in user and "snes_linesearch_maxstep" not in scene):
         opts["snes_linesearch_maxstep"] = 1.0
@@ -259,7 +254,10 @@ class LoadStepper:
         """The negative pivots of the last factorization if it was MUMPS LDLᵀ (INFOG(12)),
         else None. By Sylvester's law of inertia they are the negative eigenvalues of that
         Jacobian: those of the tangent on the free DOFs (the Dirichlet rows and columns are
-        unit rows and columns). After a converged step the last factorization is the
+        unit rows and columns). On several ranks MUMPS factors its root front with
+        ScaLAPACK, whose pivots INFOG(12) does not count, unless ``-mat_mumps_icntl_13 1``
+        (then MUMPS factors it and the count is exact, but a singular tangent fails with
+        INFOG(1) = −10 instead of being solved: a scene with a free beam stopped so). After a converged step the last factorization is the
         tangent at its last Newton iterate before the converged one, or, for a step that the
         tangent predictor solved (no iteration), at the step's start state."""
         pc = self.snes.getKSP().getPC()
