@@ -254,12 +254,15 @@ class LoadStepper:
         """The negative pivots of the last factorization if it was MUMPS LDLᵀ (INFOG(12)),
         else None. By Sylvester's law of inertia they are the negative eigenvalues of that
         Jacobian: those of the tangent on the free DOFs (the Dirichlet rows and columns are
-        unit rows and columns). On several ranks MUMPS factors its root front with
-        ScaLAPACK, whose pivots INFOG(12) does not count, unless ``-mat_mumps_icntl_13 1``
-        (then MUMPS factors it and the count is exact, but a singular tangent fails with
-        INFOG(1) = −10 instead of being solved: a scene with a free beam stopped so). After a converged step the last factorization is the
-        tangent at its last Newton iterate before the converged one, or, for a step that the
-        tangent predictor solved (no iteration), at the step's start state."""
+        unit rows and columns), with the viscous stabilization's c M where there is one.
+
+        After a converged step the last factorization is the tangent at its last Newton
+        iterate before the converged one, or, for a step that the tangent predictor solved
+        (no iteration), at the step's start state. On several ranks MUMPS factors its root
+        front with ScaLAPACK, whose pivots INFOG(12) does not count, unless
+        ``-mat_mumps_icntl_13 1`` (then MUMPS factors it and the count is exact, but a
+        singular tangent fails with INFOG(1) = −10 instead of being solved: a scene with an
+        unsupported beam stopped so)."""
         pc = self.snes.getKSP().getPC()
         if pc.getType() != "cholesky" or pc.getFactorSolverType() != "mumps":
             return None
