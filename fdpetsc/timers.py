@@ -9,7 +9,7 @@ PHASES = ("assembly", "contact_search", "contact_evaluation", "step_limits", "li
 class Timers:
     """Seconds per phase, exclusive: a section inside another counts for its own phase
     only, so that the phases add up to at most the total (the step limits evaluate contact
-    gaps, and the driver takes SNES's time outside the other phases as the linear solve)."""
+    inside SNES, whose own remaining time is the linear solve)."""
 
     def __init__(self):
         self.seconds = {p: 0.0 for p in PHASES}

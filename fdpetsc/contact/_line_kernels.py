@@ -113,8 +113,8 @@ def point_weights(cos_angle, cos1, cos2):
 @nb.njit(cache=True)
 def _project_point(r1, xt2, l2, eta, dscale, work):
     """Newton on p(η) = −(r1 − r2(η)) · r2,η = 0 from η; Gauss–Newton (H_22 → |r2,η|²) where
-    the curvature term makes H_22 non-positive; ``work`` (7, 4) space for its points and
-    weights. Returns (η, code), code ACTIVE (a converged minimum), OUTSIDE (left the
+    the curvature term makes H_22 non-positive; ``work`` rows 0–6 (4 wide) space for its
+    points and weights. Returns (η, code), code ACTIVE (a converged minimum), OUTSIDE (left the
     XI_BOUND box) or NOT_CONVERGED."""
     w = work[:3]
     r2, r2x, r2xx, dr = work[3, :3], work[4, :3], work[5, :3], work[6, :3]
@@ -158,8 +158,10 @@ def _gauss_point_state(xt1, l1, xt2, l2, xi, R1, R2, n_prev, use_prev, eta_hist,
     """Projection, gap, status, weight and law values of one Gauss point into ``out``:
     [ḡ, η, f = −Φ', Φ, s, status, w_l, Φ'', n_next (3), r1 (3), r2 (3)]; FAR_ANGLE
     (ḡ = +∞, η = NaN, w_l = 0) if its tangent is far from element 2's cones (axes2, rho2);
-    ``work`` (7, 4) the projection's (``_project_point``)."""
-    r1, r1x, _ = evaluate(xt1, l1, xi)
+    ``work`` (10, 4): rows 0–6 the projection's (``_project_point``), 7–9 r1(ξ) and its
+    derivatives (every Gauss point is evaluated, most are then skipped: no allocation)."""
+    r1, r1x, r1xx = work[7, :3], work[8, :3], work[9, :3]
+    evaluate_into(xt1, l1, xi, work[:3], r1, r1x, r1xx)
     if far_from_cones(r1x, axes2, rho2, np.arccos(cos2)):
         out[:] = 0.0
         out[0] = np.inf
@@ -260,7 +262,7 @@ def line_states_kernel(xt1, l1, xt2, l2, R1, R2, n_prev, use_prev, eta_hist, law
                        eta0, closed2, gauss_xi, cos1, cos2, out):
     """``_gauss_point_state`` of every Gauss point ``gauss_xi`` (n,) of m pairs:
     n_prev (m, n, 3), use_prev, eta_hist, eta0 (m, n), out (m, n, 17)."""
-    work = np.empty((7, 4))
+    work = np.empty((10, 4))
     for i in range(xt1.shape[0]):
         axes2, rho2 = tangent_cones(xt2[i], l2[i], CONE_PIECES)
         for j in range(gauss_xi.shape[0]):

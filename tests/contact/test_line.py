@@ -216,7 +216,7 @@ def test_gauss_points_skipped_would_carry_no_weight(bend, at_least):
             out = np.empty(17)
             lk._gauss_point_state(xt1[i], 2.0, xt2[i], 2.0, xi, R, R, np.zeros(3), False,
                                   np.nan, LAW_LINEAR, params, np.nan, False, c1, c2,
-                                  *no_cones, np.empty((7, 4)), out)
+                                  *no_cones, np.empty((10, 4)), out)
             assert out[5] != lk.STATUS_FAR_ANGLE
             if far[i, j]:
                 t1 = _unit_tangents(xt1[i], 2.0, [xi])[0]
