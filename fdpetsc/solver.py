@@ -266,7 +266,11 @@ class LoadStepper:
         pc = self.snes.getKSP().getPC()
         if pc.getType() != "cholesky" or pc.getFactorSolverType() != "mumps":
             return None
-        return int(pc.getFactorMatrix().getMumpsInfog(12))
+        try:
+            factor = pc.getFactorMatrix()
+        except PETSc.Error:  # reset after a failed factorization (a relaxation repeat's)
+            return None
+        return int(factor.getMumpsInfog(12))
 
     def step_attrs(self):
         """The Problem's per-step figures and, with MUMPS LDLᵀ, ``tangent_negative_pivots``

@@ -194,3 +194,18 @@ def test_negative_pivots_count_the_buckling_modes_of_a_compressed_column(tmp_pat
     log = capsys.readouterr().out
     assert log.count("the tangent has 2 negative eigenvalue(s)") == 1
     assert "step    4  warning: the tangent has 2 negative eigenvalue(s)" in log
+
+
+def test_no_negative_pivot_count_without_a_factorization(tmp_path):
+    """After a failed factorization the PC is reset (``_linear_solve_failure``): a step
+    accepted then (its last relaxation repeat undone) reports no count instead of failing."""
+    from fdpetsc.driver import prepare
+    from fdpetsc.solver import LoadStepper
+
+    s, _, problem, _, _ = prepare(write_scene(tmp_path, cantilever(4, load=1.0, steps=2,
+                                                                   out=str(tmp_path / "o"))))
+    stepper = LoadStepper(problem, s.solver, log=lambda *a: None)
+    stepper.run()
+    assert stepper.negative_pivots == 0
+    stepper.snes.getKSP().getPC().reset()
+    assert stepper._count_negative_pivots() is None
