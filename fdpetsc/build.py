@@ -122,6 +122,8 @@ def build_problem(comm, scene, model):
     if scene.solver.stabilization is not None:
         from fdpetsc.stabilization import ViscousStabilization
 
-        stabilization = ViscousStabilization(model, rank, scene.solver.stabilization.damping, comm)
+        st = scene.solver.stabilization
+        stabilization = ViscousStabilization(model, rank, st.damping, comm,
+                                             st.max_damping, st.damping_factor)
     return Problem(comm, model, scene, extra_terms=terms, timers=timers,
                    stabilization=stabilization)

@@ -82,8 +82,11 @@ def _summary_lines(scene, model, problem, checks):
         when = "after every step" if st.relax == "every_step" else "at λ = 1"
         if st.relax == "every_step" and st.relaxation_tolerance is not None:
             when += (f" (before λ = 1 down to {st.relaxation_tolerance:g} × the force scale)")
-        lines.append(f"stabilized viscous, damping c = {st.damping:g} N/mm² per load step, relaxed "
-                     f"{when} in at most {st.relaxation_steps} repeats (docs/solver.md)")
+        adaptive = (f" (adaptive up to {st.max_damping:g}, × {st.damping_factor:g} per change)"
+                    if st.max_damping is not None else "")
+        lines.append(f"stabilized viscous, damping c = {st.damping:g} N/mm² per load step"
+                     f"{adaptive}, relaxed {when} in at most {st.relaxation_steps} repeats "
+                     "(docs/solver.md)")
     for r in range(lay.rank_dof_range.size - 1):
         wires = np.nonzero(lay.wire_rank == r)[0]
         if wires.size == 0:

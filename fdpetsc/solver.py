@@ -645,8 +645,11 @@ class LoadStepper:
                     self.log(f"step {step:4d}  warning: {warning}")
                 consecutive_cuts = 0
                 # How hard the increment was: the relaxation repeats do not count.
-                if attempt.iterations <= s.easy_iterations:
+                easy = attempt.iterations <= s.easy_iterations
+                if easy:
                     dlam = min(dlam * s.grow_factor, s.max_step)
+                if self.problem.stabilization is not None:
+                    self._log_damping(self.problem.stabilization.after_step(easy), step, target)
                 self.dlam = dlam  # before on_step: a checkpoint written there holds the next Δλ
                 if self.on_step is not None:
                     self.on_step(rec)
@@ -671,7 +674,19 @@ class LoadStepper:
                         f"load step from λ = {self.lam:.6g} did not converge ({reason_name}); "
                         f"the increment would be {new:.3e}, {limit}", step, self.lam)
                 dlam = new
+                if self.problem.stabilization is not None:
+                    self._log_damping(self.problem.stabilization.after_failure(consecutive_cuts),
+                                      step + 1, target)
         return step
+
+    def _log_damping(self, change, step, target):
+        """Log a change (old c, new c) of the adaptive damping, if there was one."""
+        if change is None:
+            return
+        self.assembler.invalidate()  # the residual function changed with c
+        verb = "raising" if change[1] > change[0] else "lowering"
+        self.log(f"step {step:4d}  λ = {target:.6f}  {verb} the damping c {change[0]:.3g} → "
+                 f"{change[1]:.3g} N/mm² (solver.stabilization.max_damping, docs/solver.md)")
 
     def _stability_warnings(self, before):
         """A warning when the tangent has more negative eigenvalues than at the last step."""

@@ -23,12 +23,22 @@ convergence test (``LoadStepper``), after every step (``relax: every_step``, eac
 state an equilibrium) or only at λ = 1 (``relax: final``, the intermediate states dragged).
 What remains is reported per step (``stabilization_force``). Nodes with a Dirichlet
 condition are not damped, so the reactions stay those of the physics.
+
+Adaptive damping (``max_damping``): where the path loses stability (the PED at λ ≈ 0.16,
+where the tangent with c M has negative eigenvalues) every increment fails, down to any Δλ,
+and a larger c, which holds the unstable modes, carries the braid through. From the second
+failure of an increment in a row, c is multiplied by ``damping_factor`` (up to
+``max_damping``) as Δλ is cut; after ``DAMPING_RECOVERY`` easy steps in a row it is divided
+by it again (down to the scene's ``damping``), as Δλ grows back: pseudo-time slows down only
+where the structure would snap.
 """
 import numpy as np
 
 from fdpetsc.assembly import Blocks
 
 RELAXATION_FACTOR = 0.1  # c of a relaxation repeat against that of the solve before it
+FAILURES_BEFORE_RAISE = 2  # failed attempts of an increment in a row before c is raised
+DAMPING_RECOVERY = 4  # easy steps in a row before an adaptive c is lowered again
 
 
 def lumped_weights(layout, l_e, wire_radius):
@@ -55,9 +65,14 @@ class ViscousStabilization:
     timer = "assembly"
     symmetric_tangent = True  # c M, diagonal
 
-    def __init__(self, model, rank, damping, comm):
+    def __init__(self, model, rank, damping, comm, max_damping=None, damping_factor=None):
         lay, kin = model.layout, model.kinematics
-        self.damping = float(damping)
+        self.base_damping = float(damping)  # the scene's c
+        self.damping = self.base_damping  # the c of the step (adaptive: between base and max)
+        self.max_damping = max_damping  # None: c stays the scene's
+        self.damping_factor = damping_factor
+        self.largest_damping = self.damping
+        self.easy_steps = 0  # easy steps in a row since c last changed (adaptive)
         self.scale = 1.0  # < 1 in the relaxation repeats
         self.mpi = comm.tompi4py()
         pos, tan, rot = lumped_weights(lay, kin.l_e, model.wire_radius)
@@ -110,6 +125,36 @@ class ViscousStabilization:
     def end_relaxation(self):
         self.scale = 1.0
 
+    @property
+    def adaptive(self):
+        return self.max_damping is not None
+
+    def after_failure(self, failures):
+        """After the ``failures``-th failed attempt of an increment in a row: raise c by the
+        factor from the ``FAILURES_BEFORE_RAISE``-th on, up to ``max_damping``. Returns
+        (old c, new c) if it changed, else None."""
+        self.easy_steps = 0
+        if not self.adaptive or failures < FAILURES_BEFORE_RAISE or self.damping >= self.max_damping:
+            return None
+        old = self.damping
+        self.damping = min(old * self.damping_factor, self.max_damping)
+        self.largest_damping = max(self.largest_damping, self.damping)
+        return old, self.damping
+
+    def after_step(self, easy):
+        """After an accepted step (``easy``: its increment took at most ``easy_iterations``):
+        lower c by the factor after ``DAMPING_RECOVERY`` easy steps in a row, down to the
+        scene's. Returns (old c, new c) if it changed, else None."""
+        if not self.adaptive or self.damping <= self.base_damping:
+            return None
+        self.easy_steps = self.easy_steps + 1 if easy else 0
+        if self.easy_steps < DAMPING_RECOVERY:
+            return None
+        self.easy_steps = 0
+        old = self.damping
+        self.damping = max(old / self.damping_factor, self.base_damping)
+        return old, self.damping
+
     def evaluate(self, view, lam, want_K):
         cw = self.damping * self.scale * self.weights
         r = cw[:, None] * (view.values(self.dofs) - self.reference)
@@ -125,21 +170,35 @@ class ViscousStabilization:
         f = self.force()
         self.largest_force = max(self.largest_force, f)
         self.stats = {"stabilization_force": f}
+        if self.adaptive:
+            self.stats["stabilization_damping"] = self.damping
 
     def step_attrs(self):
         return dict(self.stats)
 
     def report(self):
-        return {"stabilization": {"damping": self.damping, **self.checkpoint()}}
+        return {"stabilization": {"damping": self.base_damping, **self.checkpoint()}}
 
     def checkpoint(self):
         """The figures for a restart (U_n is the restored state; a relaxation ends within its
-        step, so none is under way between steps)."""
-        return {"largest_force": self.largest_force,
-                "last_force": self.stats.get("stabilization_force", 0.0),
-                "relaxation_steps": self.relaxation_steps}
+        step, so none is under way between steps); adaptive: the c of the next step."""
+        out = {"largest_force": self.largest_force,
+               "last_force": self.stats.get("stabilization_force", 0.0),
+               "relaxation_steps": self.relaxation_steps}
+        if self.adaptive:
+            out.update(current_damping=self.damping, largest_damping=self.largest_damping,
+                       easy_steps=self.easy_steps)
+        return out
 
     def restore(self, state):
+        """A restart's scene may change the damping settings: an adaptive c continues where
+        it was, within this scene's [damping, max_damping]."""
         self.largest_force = float(state["largest_force"])
         self.stats = {"stabilization_force": float(state["last_force"])}
         self.relaxation_steps = int(state["relaxation_steps"])
+        if self.adaptive and "current_damping" in state:
+            self.damping = min(max(float(state["current_damping"]), self.base_damping),
+                               self.max_damping)
+            self.largest_damping = max(float(state["largest_damping"]), self.damping)
+            self.easy_steps = int(state["easy_steps"])
+            self.stats["stabilization_damping"] = self.damping

@@ -188,6 +188,50 @@ def test_hinged_pendulum_swings_down_only_with_stabilization(tmp_path):
     assert run["stabilization"]["largest_force"] < 1e-7
 
 
+def test_adaptive_damping_raises_c_where_a_small_one_fails_and_lowers_it_after(tmp_path):
+    """c = 1e-5 is too small to hold the pendulum's swing: the run stops after its cuts (as
+    1e-4 does; 1e-3 swings). With ``max_damping`` c is raised tenfold from the second failed
+    attempt of the increment on, until the swing converges, and lowered again after four
+    easy steps in a row, back to the scene's c; the bar ends hanging at (0, −L(1 + F/EA))."""
+    import h5py
+
+    small = {"damping": 1e-5}
+    path = write_scene(tmp_path, pendulum("small", small), "small.yaml")
+    assert run_inprocess("run", path) == 1
+    adaptive = {**small, "max_damping": 0.1, "damping_factor": 10}
+    path = write_scene(tmp_path, pendulum("adaptive", adaptive), "adaptive.yaml")
+    assert run_inprocess("run", path) == 0
+    tip = read_monitors(tmp_path / "adaptive")[-1]
+    assert tip["tip.x"] == pytest.approx(0.0, abs=1e-7)
+    assert tip["tip.y"] == pytest.approx(-L * (1 + 1.0 / (E * math.pi * R**2)), rel=1e-9)
+    with h5py.File(tmp_path / "adaptive" / "results.h5", "r") as h5:
+        steps = h5["steps"]
+        c = [steps[k].attrs["stabilization_damping"] for k in sorted(steps)[1:]]
+    # Raised twice before the first step converged (in more than easy_iterations), then ten
+    # times lower after steps 2–5 and 6–9, the predictor-solved (easy) steps that follow.
+    assert c == pytest.approx([1e-3] * 5 + [1e-4] * 4 + [1e-5] * 2)
+    stab = read_run(tmp_path / "adaptive")["stabilization"]
+    assert stab["damping"] == 1e-5 and stab["current_damping"] == pytest.approx(1e-5)
+    assert stab["largest_damping"] == pytest.approx(1e-3)
+
+
+def test_a_restart_continues_the_adaptive_damping_within_the_scenes_bounds(tmp_path):
+    from fdpetsc.driver import _prepare_or_report
+
+    path = write_scene(tmp_path, pendulum("out", {"damping": 0.01, "max_damping": 0.1}))
+    stab = _prepare_or_report(path, None)[2].stabilization
+    assert stab.damping == 0.01 and stab.damping_factor == 3.0  # the default factor
+    saved = {"largest_force": 0.0, "last_force": 0.0, "relaxation_steps": 0,
+             "current_damping": 0.05, "largest_damping": 0.05, "easy_steps": 2}
+    stab.restore(saved)
+    assert stab.damping == 0.05 and stab.easy_steps == 2
+    assert stab.checkpoint()["current_damping"] == 0.05
+    stab.restore({**saved, "current_damping": 0.5, "largest_damping": 0.5})  # above max_damping
+    assert stab.damping == 0.1 and stab.largest_damping == 0.5
+    assert stab.after_failure(2) is None  # at max_damping
+    assert [stab.after_step(True) for _ in range(4)][-1] == (0.1, pytest.approx(0.1 / 3))
+
+
 def test_nodes_with_dirichlet_conditions_are_not_damped(tmp_path):
     """A damped support would add c M ΔŪ to its reaction (the tensile force)."""
     from fdpetsc.driver import _prepare_or_report

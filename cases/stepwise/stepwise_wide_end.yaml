@@ -28,6 +28,10 @@
 # driven into each other by every Newton step, a point contact with no stiffness in the
 # flat valley of their distance. Line contact below 20°, blended up to 30° (the braid's
 # crossings start at 42°), 16 Gauss points per element (≈ 12 µm apart).
+# max_damping 1.0 (adaptive damping, docs/solver.md): at λ ≈ 0.16–0.175 the tangent with
+# c = 0.1 has 8–49 negative eigenvalues (rings of near-parallel wires) and every increment
+# failed, down to Δλ = 8e-5; with c = 0.3 it had none and the steps converged again. c is
+# raised × 3 from the second failed attempt of an increment on and lowered after 4 easy steps.
 # Status: not yet run to λ = 1 (docs/validation.md): it reached λ = 0.319 with line contact
 # added at step 87; run from λ = 0 with it (2026-12-23) it stalls at λ = 0.175, in rings of
 # near-parallel wires. A stopped run continues from its checkpoint with
@@ -85,7 +89,7 @@ solver:
   max_gap_change: 0.003
   max_range_entry: 0.1
   line_search: basic
-  stabilization: {damping: 0.1, relax: final}
+  stabilization: {damping: 0.1, relax: final, max_damping: 1.0}
 output:
   dir: ../../out/stepwise_wide_end
   every: 5

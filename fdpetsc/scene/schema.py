@@ -84,6 +84,7 @@ DEFAULTS = {
     "solver.stabilization": None,
     "solver.stabilization.relaxation_steps": 8,
     "solver.stabilization.relax": "every_step",
+    "solver.stabilization.damping_factor": 3.0,
     "solver.petsc_options": {"ksp_type": "preonly", "pc_factor_mat_solver_type": "mumps"},
     "output.dir": "= out/<scene file stem> (stem 'scene' for a dict)",
     "output.every": 1,
@@ -461,6 +462,9 @@ class Stabilization:
     # Drag accepted before λ = 1, relative to the convergence test's force scale (None: the
     # convergence test itself)
     relaxation_tolerance: Optional[float] = None
+    # Adaptive damping: the largest c (None: c stays ``damping``) and its factor per change
+    max_damping: Optional[float] = None
+    damping_factor: Optional[float] = None
 
 
 @_frozen
@@ -1137,10 +1141,18 @@ def _parse_solver(v, p):
 
 def _parse_stabilization(v, p):
     mapping(v, p)
-    keys(v, p, ("damping", "relaxation_steps", "relax", "relaxation_tolerance"),
-         required=("damping",))
+    keys(v, p, ("damping", "relaxation_steps", "relax", "relaxation_tolerance", "max_damping",
+                "damping_factor"), required=("damping",))
+    damping = number(v["damping"], join(p, "damping"), gt=0)
+    max_damping = factor = None
+    if "max_damping" in v:
+        max_damping = number(v["max_damping"], join(p, "max_damping"), gt=damping)
+        factor = number(_opt(v, "damping_factor", "solver.stabilization.damping_factor"),
+                        join(p, "damping_factor"), gt=1)
+    elif "damping_factor" in v:
+        raise SceneError(join(p, "damping_factor"), "needs max_damping (adaptive damping)")
     return Stabilization(
-        damping=number(v["damping"], join(p, "damping"), gt=0),
+        damping=damping, max_damping=max_damping, damping_factor=factor,
         relaxation_steps=integer(_opt(v, "relaxation_steps", "solver.stabilization.relaxation_steps"),
                                  join(p, "relaxation_steps"), ge=0),
         relax=choice(_opt(v, "relax", "solver.stabilization.relax"), join(p, "relax"),
