@@ -12,6 +12,8 @@ R(U; λ) = 0 for each increment. Around it an adaptive controller
   ``max_cuts`` consecutive cuts, and never below ``min_step``),
 - grows it by ``grow_factor`` (up to ``max_step``) after a step that took at most
   ``easy_iterations`` iterations,
+- with an adaptive viscous stabilization (``max_damping``) raises its damping with the cuts
+  and lowers it after easy steps (``ViscousStabilization.after_failure``/``after_step``),
 - rebases the nodal triads after every converged increment and hands the step to the output.
 
 Every default is set in the PETSc options database only if the user has not set it, so any
