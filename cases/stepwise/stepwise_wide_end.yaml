@@ -35,7 +35,8 @@
 # Status: not yet run to λ = 1 (docs/validation.md): it reached λ = 0.319 with line contact
 # added at step 87; run from λ = 0 with it (2026-12-23) it stalled at λ = 0.175, in rings of
 # near-parallel wires; with max_damping it passes there and stalls at λ = 0.192 (24 steps,
-# 30 min on 2 ranks), held by the drag millimetres of sliding away from equilibrium. A stopped run continues from its checkpoint with
+# 30 min on 2 ranks), held by the drag millimetres of sliding away from equilibrium;
+# restarted with max_iterations 100 it went on to λ = 0.209 (steps of 12–91 iterations). A stopped run continues from its checkpoint with
 # `fdpetsc run cases/stepwise/stepwise_wide_end.yaml --np 2 --restart`.
 title: stepwise compression (PED, braiding angle 137.6°, held at its wide end)
 braid:
