@@ -134,12 +134,9 @@ class ViscousStabilization:
         factor from the ``FAILURES_BEFORE_RAISE``-th on, up to ``max_damping``. Returns
         (old c, new c) if it changed, else None."""
         self.easy_steps = 0
-        if not self.adaptive or failures < FAILURES_BEFORE_RAISE or self.damping >= self.max_damping:
+        if not self.adaptive or failures < FAILURES_BEFORE_RAISE:
             return None
-        old = self.damping
-        self.damping = min(old * self.damping_factor, self.max_damping)
-        self.largest_damping = max(self.largest_damping, self.damping)
-        return old, self.damping
+        return self._change_damping(self.damping * self.damping_factor)
 
     def after_step(self, easy):
         """After an accepted step (``easy``: its increment took at most ``easy_iterations``):
@@ -151,9 +148,14 @@ class ViscousStabilization:
         if self.easy_steps < DAMPING_RECOVERY:
             return None
         self.easy_steps = 0
+        return self._change_damping(self.damping / self.damping_factor)
+
+    def _change_damping(self, c):
+        """c ← c clipped to [damping, max_damping]; (old c, new c), or None if unchanged."""
         old = self.damping
-        self.damping = max(old / self.damping_factor, self.base_damping)
-        return old, self.damping
+        self.damping = min(max(c, self.base_damping), self.max_damping)
+        self.largest_damping = max(self.largest_damping, self.damping)
+        return None if self.damping == old else (old, self.damping)
 
     def evaluate(self, view, lam, want_K):
         cw = self.damping * self.scale * self.weights
@@ -197,8 +199,7 @@ class ViscousStabilization:
         self.stats = {"stabilization_force": float(state["last_force"])}
         self.relaxation_steps = int(state["relaxation_steps"])
         if self.adaptive and "current_damping" in state:
-            self.damping = min(max(float(state["current_damping"]), self.base_damping),
-                               self.max_damping)
-            self.largest_damping = max(float(state["largest_damping"]), self.damping)
+            self.largest_damping = float(state["largest_damping"])
+            self._change_damping(float(state["current_damping"]))
             self.easy_steps = int(state["easy_steps"])
             self.stats["stabilization_damping"] = self.damping
