@@ -124,6 +124,7 @@ def build_problem(comm, scene, model):
 
         st = scene.solver.stabilization
         stabilization = ViscousStabilization(model, rank, st.damping, comm,
-                                             st.max_damping, st.damping_factor)
+                                             st.max_damping, st.damping_factor,
+                                             st.pseudo_time)
     return Problem(comm, model, scene, extra_terms=terms, timers=timers,
                    stabilization=stabilization)

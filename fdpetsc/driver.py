@@ -84,7 +84,9 @@ def _summary_lines(scene, model, problem, checks):
             when += (f" (before λ = 1 down to {st.relaxation_tolerance:g} × the force scale)")
         adaptive = (f" (adaptive up to {st.max_damping:g}, × {st.damping_factor:g} per change)"
                     if st.max_damping is not None else "")
-        lines.append(f"stabilized viscous, damping c = {st.damping:g} N/mm² per load step"
+        per = ("per load step" if st.pseudo_time == "step"
+               else "per unit of λ (c / Δλ in a step)")
+        lines.append(f"stabilized viscous, damping c = {st.damping:g} N/mm² {per}"
                      f"{adaptive}, relaxed {when} in at most {st.relaxation_steps} repeats "
                      "(docs/solver.md)")
     for r in range(lay.rank_dof_range.size - 1):

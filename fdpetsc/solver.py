@@ -557,7 +557,7 @@ class LoadStepper:
             new = stab.force()
             tol = self._drag_tolerance(target)
             self.log(f"step {step + 1:4d}  λ = {target:.6f}  relaxation {k + 1}: damping "
-                     f"{stab.damping * stab.scale:.3e}, {attempt.iterations} iterations, "
+                     f"{stab.step_damping:.3e}, {attempt.iterations} iterations, "
                      f"stabilization force {force:.3e} → {new:.3e}")
             force = new
         if force > tol:
@@ -598,6 +598,8 @@ class LoadStepper:
             target = 1.0
         U.copy(U_n)
         self._lam_target = target
+        if self.problem.stabilization is not None:
+            self.problem.stabilization.set_increment(target - self.lam)
         if self.problem.begin_step(U, target):
             self._use_new_jacobian()
         return target

@@ -4,12 +4,22 @@ Within the load step from the converged state U_n the residual gains
 
     r_S = c M (U − U_n),
 
-c the damping (N/mm² per unit of pseudo-time: one load step) and M the lumped, unit-density
+c the damping and M the lumped, unit-density
 "mass" of the wires: per element of length l_e the HRZ-lumped cubic-Hermite centerline
 (l_e/2 on each end position, l_e³/78 on each end tangent) and the rotations weighted with
 the polar radius of gyration of a round wire, r_w²/2 × (l_e/6, 2 l_e/3, l_e/6) on the (end,
 middle, end) triads (HRZ of the quadratic Lagrange interpolation), r_w the wire's contact
 radius. Its tangent c M is added to the Jacobian.
+
+The pseudo-time (``pseudo_time``) is either the load step (``step``, the default: c in N/mm²
+per step, whatever its Δλ) or the load factor itself (``load_factor``): then
+
+    r_S = (c / Δλ) M (U − U_n),
+
+the backward-Euler step of the gradient flow c M dU/dλ = −R, c in N/mm² per unit of λ. With
+it a cut of Δλ stiffens the step as much as it shortens it: the released drag of the step
+before, R, asks for a sliding Δλ R / (c M) instead of R / (c M), which does not shrink with Δλ
+in the ``step`` form (the PED's stalls at λ ≈ 0.19–0.21 down to any Δλ).
 
 It is the static counterpart of a viscous foundation: modes the structure resists only
 weakly — frictionless crossings sliding over each other, a braid whose back ends are free —
@@ -65,8 +75,11 @@ class ViscousStabilization:
     timer = "assembly"
     symmetric_tangent = True  # c M, diagonal
 
-    def __init__(self, model, rank, damping, comm, max_damping=None, damping_factor=None):
+    def __init__(self, model, rank, damping, comm, max_damping=None, damping_factor=None,
+                 pseudo_time="step"):
         lay, kin = model.layout, model.kinematics
+        self.per_load_factor = pseudo_time == "load_factor"
+        self.increment = 1.0  # the pseudo-time of the step: 1, or its Δλ (per_load_factor)
         self.base_damping = float(damping)  # the scene's c
         self.damping = self.base_damping  # the c of the step (adaptive: between base and max)
         self.max_damping = max_damping  # None: c stays the scene's
@@ -100,6 +113,17 @@ class ViscousStabilization:
     def begin_step(self, view, lam):
         """U_n: the state the step starts from (the last converged one)."""
         self.reference = view.values(self.dofs)
+
+    def set_increment(self, dlam):
+        """The Δλ of the increment being solved: its pseudo-time with ``load_factor``."""
+        if self.per_load_factor:
+            self.increment = float(dlam)
+
+    @property
+    def step_damping(self):
+        """The c of the step's r_S = c M (U − U_n): c (× the relaxation scale) per pseudo-time
+        of the step."""
+        return self.damping * self.scale / self.increment
 
     def exclude(self, constrained_dofs):
         """No damping at nodes with a Dirichlet condition: a prescribed increment would put
@@ -158,7 +182,7 @@ class ViscousStabilization:
         return None if self.damping == old else (old, self.damping)
 
     def evaluate(self, view, lam, want_K):
-        cw = self.damping * self.scale * self.weights
+        cw = self.step_damping * self.weights
         r = cw[:, None] * (view.values(self.dofs) - self.reference)
         self._force2 = float(np.sum(r * r))
         K = cw[:, None, None] * np.eye(3)[None] if want_K else None

@@ -215,6 +215,48 @@ def test_adaptive_damping_raises_c_where_a_small_one_fails_and_lowers_it_after(t
     assert stab["largest_damping"] == pytest.approx(1e-3)
 
 
+def lagged_tip(tmp_path, name, steps, damping, pseudo_time):
+    """The tip deflection's lag behind the elastica at λ = 1 of the 5 N cantilever, ``steps``
+    equal steps, the drag kept (no relaxation)."""
+    (tmp_path / name).mkdir()
+    scene = stabilized_cantilever("out", damping, 0)
+    scene["solver"].update(steps=steps, max_step=1.0 / steps)
+    scene["solver"]["stabilization"]["pseudo_time"] = pseudo_time
+    rows, run = tip_after_run(tmp_path / name, scene)
+    assert run["steps"] == steps
+    ref = cantilever_tip_load(5.0).deflection
+    return (ref + rows[-1]["tip.y"]) / ref
+
+
+def test_damping_per_unit_load_factor_drags_by_the_load_rate_not_the_step_count(tmp_path):
+    """``pseudo_time: load_factor`` is r_S = (c/Δλ) M (U − U_n): with four steps and c = 0.25
+    it is the step form with c = 1, to the last digit. Halving Δλ halves the lag of the step
+    form (r_S ∝ ΔU), while the load-factor form converges to a lag of its own, the backward
+    Euler limit of the gradient flow c M dU/dλ = −R (for a linear R = K U − λ f the lag
+    c K⁻¹ M K⁻¹ f of the ramp is even exact at any Δλ once the start has decayed)."""
+    step = [lagged_tip(tmp_path, f"step{n}", n, 1.0, "step") for n in (4, 8, 16)]
+    rate = [lagged_tip(tmp_path, f"rate{n}", n, 0.25, "load_factor") for n in (4, 8, 16)]
+    assert rate[0] == pytest.approx(step[0], rel=1e-10)
+    assert 2e-3 < step[0] < 3e-3  # the drag of the held run above
+    assert step[1] / step[0] == pytest.approx(0.5, abs=0.07)
+    assert step[2] / step[1] == pytest.approx(0.5, abs=0.07)
+    # First order: each halving removes about half of the remaining difference.
+    assert 0.85 < rate[1] / rate[0] < 0.95 and 0.9 < rate[2] / rate[1] < 0.98
+    assert (rate[1] - rate[2]) / (rate[0] - rate[1]) == pytest.approx(0.5, abs=0.15)
+
+
+def test_damping_per_unit_load_factor_stiffens_a_cut_step(tmp_path):
+    """The pendulum that c = 1e-5 per step cannot swing (the adaptive test above): per unit
+    of λ the first cut doubles c/Δλ, and the bar swings down and hangs at (0, −L(1 + F/EA))."""
+    path = write_scene(tmp_path, pendulum("out", {"damping": 1e-5, "pseudo_time": "load_factor"}))
+    assert run_inprocess("run", path) == 0
+    run = read_run(tmp_path / "out")
+    assert run["cut_steps"] == 1
+    tip = read_monitors(tmp_path / "out")[-1]
+    assert tip["tip.x"] == pytest.approx(0.0, abs=1e-7)
+    assert tip["tip.y"] == pytest.approx(-L * (1 + 1.0 / (E * math.pi * R**2)), rel=1e-9)
+
+
 def test_a_restart_continues_the_adaptive_damping_within_the_scenes_bounds(tmp_path):
     from fdpetsc.driver import _prepare_or_report
 

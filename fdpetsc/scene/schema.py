@@ -85,6 +85,7 @@ DEFAULTS = {
     "solver.stabilization.relaxation_steps": 8,
     "solver.stabilization.relax": "every_step",
     "solver.stabilization.damping_factor": 3.0,
+    "solver.stabilization.pseudo_time": "step",
     "solver.petsc_options": {"ksp_type": "preonly", "pc_factor_mat_solver_type": "mumps"},
     "output.dir": "= out/<scene file stem> (stem 'scene' for a dict)",
     "output.every": 1,
@@ -456,7 +457,7 @@ class PositionalCoupling:
 
 @_frozen
 class Stabilization:
-    damping: float           # c, N/mm² per load step (fdpetsc/stabilization.py)
+    damping: float           # c, N/mm² per unit of pseudo-time (fdpetsc/stabilization.py)
     relaxation_steps: int    # repeats of a step with c / 10 each
     relax: str = "every_step"  # "every_step" or "final" (only the step reaching λ = 1)
     # Drag accepted before λ = 1, relative to the convergence test's force scale (None: the
@@ -465,6 +466,7 @@ class Stabilization:
     # Adaptive damping: the largest c (None: c stays ``damping``) and its factor per change
     max_damping: Optional[float] = None
     damping_factor: Optional[float] = None
+    pseudo_time: str = "step"  # "step" (c per load step) or "load_factor" (c per unit of λ)
 
 
 @_frozen
@@ -1142,7 +1144,7 @@ def _parse_solver(v, p):
 def _parse_stabilization(v, p):
     mapping(v, p)
     keys(v, p, ("damping", "relaxation_steps", "relax", "relaxation_tolerance", "max_damping",
-                "damping_factor"), required=("damping",))
+                "damping_factor", "pseudo_time"), required=("damping",))
     damping = number(v["damping"], join(p, "damping"), gt=0)
     max_damping = factor = None
     if "max_damping" in v:
@@ -1153,6 +1155,8 @@ def _parse_stabilization(v, p):
         raise SceneError(join(p, "damping_factor"), "needs max_damping (adaptive damping)")
     return Stabilization(
         damping=damping, max_damping=max_damping, damping_factor=factor,
+        pseudo_time=choice(_opt(v, "pseudo_time", "solver.stabilization.pseudo_time"),
+                           join(p, "pseudo_time"), ("step", "load_factor")),
         relaxation_steps=integer(_opt(v, "relaxation_steps", "solver.stabilization.relaxation_steps"),
                                  join(p, "relaxation_steps"), ge=0),
         relax=choice(_opt(v, "relax", "solver.stabilization.relax"), join(p, "relax"),

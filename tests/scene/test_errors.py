@@ -258,6 +258,8 @@ CASES = [
      "solver.stabilization.damping_factor", "must be > 1"),
     (("solver", "stabilization"), {"damping": 0.1, "damping_factor": 3},
      "solver.stabilization.damping_factor", "needs max_damping"),
+    (("solver", "stabilization"), {"damping": 0.1, "pseudo_time": "time"},
+     "solver.stabilization.pseudo_time", "must be one of"),
     (("output", "every"), 0, "output.every", "must be >= 1"),
     (("output", "vtu"), 1, "output.vtu", "must be true or false"),
     (("output", "monitors", 0, "set"), "nowhere", "output.monitors[0].set",
