@@ -125,6 +125,6 @@ def build_problem(comm, scene, model):
         st = scene.solver.stabilization
         stabilization = ViscousStabilization(model, rank, st.damping, comm,
                                              st.max_damping, st.damping_factor,
-                                             st.pseudo_time)
+                                             st.pseudo_time, st.momentum)
     return Problem(comm, model, scene, extra_terms=terms, timers=timers,
                    stabilization=stabilization)

@@ -86,8 +86,9 @@ def _summary_lines(scene, model, problem, checks):
                     if st.max_damping is not None else "")
         per = ("per load step" if st.pseudo_time == "step"
                else "per unit of λ (c / Δλ in a step)")
+        momentum = f", momentum β = {st.momentum:g}" if st.momentum > 0 else ""
         lines.append(f"stabilized viscous, damping c = {st.damping:g} N/mm² {per}"
-                     f"{adaptive}, relaxed {when} in at most {st.relaxation_steps} repeats "
+                     f"{adaptive}{momentum}, relaxed {when} in at most {st.relaxation_steps} repeats "
                      "(docs/solver.md)")
     for r in range(lay.rank_dof_range.size - 1):
         wires = np.nonzero(lay.wire_rank == r)[0]

@@ -250,6 +250,8 @@ class Problem:
     def accept_step(self, U):
         self.lam = self._pending_lam
         self.assembler.invalidate()  # the blocks depend on the base triads re-based here
+        if self.stabilization is not None:
+            self.stabilization.record_step(self.assembler.view(U))  # ψ before the re-base
         kin = self.model.kinematics
         lo = self.assembler.lo
         idx = kin.rot_dofs[self.owned_nodes] - lo
@@ -270,7 +272,7 @@ class Problem:
             # The fields written for this step evaluate the residual again: with the reference
             # at the re-based state r_S vanishes there, and the free DOFs show the physics
             # residual (the drag the step carried) instead of a stale c M (U − U_n).
-            self.stabilization.begin_step(view, self.lam)
+            self.stabilization.hold(view)
 
     def reject_step(self):
         self.assembler.invalidate()

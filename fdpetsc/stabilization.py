@@ -4,12 +4,11 @@ Within the load step from the converged state U_n the residual gains
 
     r_S = c M (U − U_n),
 
-c the damping and M the lumped, unit-density
-"mass" of the wires: per element of length l_e the HRZ-lumped cubic-Hermite centerline
-(l_e/2 on each end position, l_e³/78 on each end tangent) and the rotations weighted with
-the polar radius of gyration of a round wire, r_w²/2 × (l_e/6, 2 l_e/3, l_e/6) on the (end,
-middle, end) triads (HRZ of the quadratic Lagrange interpolation), r_w the wire's contact
-radius. Its tangent c M is added to the Jacobian.
+c the damping and M the lumped, unit-density "mass" of the wires: per element of length l_e
+the HRZ-lumped cubic-Hermite centerline (l_e/2 on each end position, l_e³/78 on each end
+tangent) and the rotations weighted with the polar radius of gyration of a round wire,
+r_w²/2 × (l_e/6, 2 l_e/3, l_e/6) on the (end, middle, end) triads (HRZ of the quadratic
+Lagrange interpolation), r_w the wire's contact radius. Its tangent c M is added to the Jacobian.
 
 The pseudo-time (``pseudo_time``) is either the load step (``step``, the default: c in N/mm²
 per step, whatever its Δλ) or the load factor itself (``load_factor``): then
@@ -20,6 +19,21 @@ the backward-Euler step of the gradient flow c M dU/dλ = −R, c in N/mm² per 
 it a cut of Δλ stiffens the step as much as it shortens it: the released drag of the step
 before, R, asks for a sliding Δλ R / (c M) instead of R / (c M), which does not shrink with Δλ
 in the ``step`` form (the PED's stalls at λ ≈ 0.19–0.21 down to any Δλ).
+
+Momentum (``momentum`` β, 0 ≤ β < 1): the reference is shifted along the motion of the step
+before, scaled to this step's increment,
+
+    r_S = (c/τ) M (U − U_n − β (Δλ/Δλ_{n−1}) ΔU_{n−1}),   ΔU_{n−1} = U_n − U_{n−1},
+
+τ the step's pseudo-time (1 or Δλ). The Jacobian, and so the stiffness that holds the soft
+modes within a step, is unchanged, but a motion that goes on as it went — a braid following a
+tube that compresses it — is dragged only by the fraction 1 − β of it: for a linear
+R = K U − λ f the steady lag of the ramp is (1 − β) c K⁻¹ M K⁻¹ f. It is the heavy-ball
+iteration (Polyak) of the gradient flow, a pseudo-inertia; β → 1 undamps it. Only a step that
+was easy (at most ``easy_iterations``) passes its motion on: the path's smooth motion
+continues, a snap (a hard step) would be carried on past the state it snaps to. The first
+step (and the first after a restart: ΔU_{n−1} is not checkpointed) has no momentum, and the
+relaxation repeats have none (their reference is the state they repeat from).
 
 It is the static counterpart of a viscous foundation: modes the structure resists only
 weakly — frictionless crossings sliding over each other, a braid whose back ends are free —
@@ -76,10 +90,13 @@ class ViscousStabilization:
     symmetric_tangent = True  # c M, diagonal
 
     def __init__(self, model, rank, damping, comm, max_damping=None, damping_factor=None,
-                 pseudo_time="step"):
+                 pseudo_time="step", momentum=0.0):
         lay, kin = model.layout, model.kinematics
         self.per_load_factor = pseudo_time == "load_factor"
         self.increment = 1.0  # the pseudo-time of the step: 1, or its Δλ (per_load_factor)
+        self.momentum = float(momentum)
+        self.dlam = None  # Δλ of the increment being solved
+        self.last_step = None  # (ΔU_{n−1} on self.dofs, Δλ_{n−1}) for the momentum
         self.base_damping = float(damping)  # the scene's c
         self.damping = self.base_damping  # the c of the step (adaptive: between base and max)
         self.max_damping = max_damping  # None: c stays the scene's
@@ -99,6 +116,7 @@ class ViscousStabilization:
         self.dofs = dofs[mine]
         self.weights = w[mine]
         self.reference = np.zeros(self.dofs.shape)
+        self.start = self.reference  # U_n
         self._force2 = 0.0
         self.largest_force = 0.0  # over the accepted steps
         self.relaxation_steps = 0
@@ -111,13 +129,30 @@ class ViscousStabilization:
         return np.zeros(0, dtype=np.int64)
 
     def begin_step(self, view, lam):
-        """U_n: the state the step starts from (the last converged one)."""
-        self.reference = view.values(self.dofs)
+        """U_n: the state the step starts from (the last converged one); the reference U_n
+        shifted by the momentum."""
+        self.start = view.values(self.dofs)
+        self.reference = self.start
+        if self.momentum > 0.0 and self.last_step is not None and self.dlam is not None:
+            last, last_dlam = self.last_step
+            self.reference = self.start + (self.momentum * self.dlam / last_dlam) * last
 
     def set_increment(self, dlam):
-        """The Δλ of the increment being solved: its pseudo-time with ``load_factor``."""
+        """The Δλ of the increment about to be solved (before ``begin_step``): its
+        pseudo-time with ``load_factor``, and the scale of the momentum's shift."""
+        self.dlam = float(dlam)
         if self.per_load_factor:
-            self.increment = float(dlam)
+            self.increment = self.dlam
+
+    def record_step(self, view):
+        """At the accepted state, before its triads are re-based: ΔU of the step, for the
+        momentum of the next."""
+        if self.momentum > 0.0:
+            self.last_step = (view.values(self.dofs) - self.start, self.dlam)
+
+    def hold(self, view):
+        """Reference at the accepted state: r_S vanishes there until the next step begins."""
+        self.reference = view.values(self.dofs)
 
     @property
     def step_damping(self):
@@ -130,7 +165,7 @@ class ViscousStabilization:
         c M ΔŪ into their reactions (the tensile force). Before the Assembler is built."""
         hit = np.isin(self.dofs, constrained_dofs).any(axis=1)
         self.dofs, self.weights = self.dofs[~hit], self.weights[~hit]
-        self.reference = np.zeros(self.dofs.shape)
+        self.reference = self.start = np.zeros(self.dofs.shape)
 
     def rebase(self, view, factor):
         """Start a relaxation step: U_n ← U, c ← factor c; returns what ``restore_base``
@@ -164,8 +199,11 @@ class ViscousStabilization:
 
     def after_step(self, easy):
         """After an accepted step (``easy``: its increment took at most ``easy_iterations``):
-        lower c by the factor after ``DAMPING_RECOVERY`` easy steps in a row, down to the
-        scene's. Returns (old c, new c) if it changed, else None."""
+        a hard step passes no momentum on; lower c by the factor after ``DAMPING_RECOVERY``
+        easy steps in a row, down to the scene's. Returns (old c, new c) if it changed,
+        else None."""
+        if not easy:
+            self.last_step = None
         if not self.adaptive or self.damping <= self.base_damping:
             return None
         self.easy_steps = self.easy_steps + 1 if easy else 0

@@ -215,13 +215,13 @@ def test_adaptive_damping_raises_c_where_a_small_one_fails_and_lowers_it_after(t
     assert stab["largest_damping"] == pytest.approx(1e-3)
 
 
-def lagged_tip(tmp_path, name, steps, damping, pseudo_time):
+def lagged_tip(tmp_path, name, steps, damping, pseudo_time, momentum=0.0):
     """The tip deflection's lag behind the elastica at λ = 1 of the 5 N cantilever, ``steps``
-    equal steps, the drag kept (no relaxation)."""
+    equal steps, the drag kept (no relaxation); every step easy (≤ 10 iterations)."""
     (tmp_path / name).mkdir()
     scene = stabilized_cantilever("out", damping, 0)
-    scene["solver"].update(steps=steps, max_step=1.0 / steps)
-    scene["solver"]["stabilization"]["pseudo_time"] = pseudo_time
+    scene["solver"].update(steps=steps, max_step=1.0 / steps, easy_iterations=10)
+    scene["solver"]["stabilization"].update(pseudo_time=pseudo_time, momentum=momentum)
     rows, run = tip_after_run(tmp_path / name, scene)
     assert run["steps"] == steps
     ref = cantilever_tip_load(5.0).deflection
@@ -243,6 +243,39 @@ def test_damping_per_unit_load_factor_drags_by_the_load_rate_not_the_step_count(
     # First order: each halving removes about half of the remaining difference.
     assert 0.85 < rate[1] / rate[0] < 0.95 and 0.9 < rate[2] / rate[1] < 0.98
     assert (rate[1] - rate[2]) / (rate[0] - rate[1]) == pytest.approx(0.5, abs=0.15)
+
+
+def test_momentum_removes_its_share_of_the_drag_of_a_steady_motion(tmp_path):
+    """``momentum: β`` shifts the reference by β × the last step's motion: for a linear ramp
+    the lag becomes (1 − β) × the lag without it, at any Δλ. The cantilever is not linear (its
+    rate dU/dλ falls as it stiffens, and the shift of a step is the motion of the one before),
+    so the ratio approaches 1 − β as Δλ is halved, to first order."""
+    ratios = {}
+    for beta in (0.5, 0.9):
+        for n in (16, 32, 64):
+            plain = lagged_tip(tmp_path, f"plain{n}{beta}", n, 0.25, "load_factor")
+            lag = lagged_tip(tmp_path, f"beta{n}{beta}", n, 0.25, "load_factor", beta)
+            ratios[beta, n] = lag / plain
+    for beta in (0.5, 0.9):
+        errors = [abs(ratios[beta, n] - (1 - beta)) for n in (16, 32, 64)]
+        assert errors[0] < 0.1 and errors[2] < 0.025
+        assert errors[2] / errors[1] == pytest.approx(0.5, abs=0.15)
+        assert errors[1] / errors[0] == pytest.approx(0.5, abs=0.15)
+
+
+def test_a_hard_step_passes_no_momentum_on(tmp_path, monkeypatch):
+    """Only an easy step's motion is the path's: after a hard one the next step starts from
+    U_n itself."""
+    from fdpetsc.driver import _prepare_or_report
+
+    path = write_scene(tmp_path, pendulum("out", {"damping": 0.1, "momentum": 0.5}))
+    stab = _prepare_or_report(path, None)[2].stabilization
+    n = stab.dofs.shape
+    stab.last_step = (np.ones(n), 0.1)
+    stab.after_step(True)
+    assert stab.last_step is not None
+    stab.after_step(False)
+    assert stab.last_step is None
 
 
 def test_damping_per_unit_load_factor_stiffens_a_cut_step(tmp_path):

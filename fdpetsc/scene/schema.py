@@ -86,6 +86,7 @@ DEFAULTS = {
     "solver.stabilization.relax": "every_step",
     "solver.stabilization.damping_factor": 3.0,
     "solver.stabilization.pseudo_time": "step",
+    "solver.stabilization.momentum": 0.0,
     "solver.petsc_options": {"ksp_type": "preonly", "pc_factor_mat_solver_type": "mumps"},
     "output.dir": "= out/<scene file stem> (stem 'scene' for a dict)",
     "output.every": 1,
@@ -467,6 +468,7 @@ class Stabilization:
     max_damping: Optional[float] = None
     damping_factor: Optional[float] = None
     pseudo_time: str = "step"  # "step" (c per load step) or "load_factor" (c per unit of λ)
+    momentum: float = 0.0  # β: the reference shifted by β × the last step's motion
 
 
 @_frozen
@@ -1144,7 +1146,7 @@ def _parse_solver(v, p):
 def _parse_stabilization(v, p):
     mapping(v, p)
     keys(v, p, ("damping", "relaxation_steps", "relax", "relaxation_tolerance", "max_damping",
-                "damping_factor", "pseudo_time"), required=("damping",))
+                "damping_factor", "pseudo_time", "momentum"), required=("damping",))
     damping = number(v["damping"], join(p, "damping"), gt=0)
     max_damping = factor = None
     if "max_damping" in v:
@@ -1157,6 +1159,8 @@ def _parse_stabilization(v, p):
         damping=damping, max_damping=max_damping, damping_factor=factor,
         pseudo_time=choice(_opt(v, "pseudo_time", "solver.stabilization.pseudo_time"),
                            join(p, "pseudo_time"), ("step", "load_factor")),
+        momentum=number(_opt(v, "momentum", "solver.stabilization.momentum"),
+                        join(p, "momentum"), ge=0, lt=1),
         relaxation_steps=integer(_opt(v, "relaxation_steps", "solver.stabilization.relaxation_steps"),
                                  join(p, "relaxation_steps"), ge=0),
         relax=choice(_opt(v, "relax", "solver.stabilization.relax"), join(p, "relax"),

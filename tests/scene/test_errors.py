@@ -260,6 +260,8 @@ CASES = [
      "solver.stabilization.damping_factor", "needs max_damping"),
     (("solver", "stabilization"), {"damping": 0.1, "pseudo_time": "time"},
      "solver.stabilization.pseudo_time", "must be one of"),
+    (("solver", "stabilization"), {"damping": 0.1, "momentum": 1},
+     "solver.stabilization.momentum", "must be < 1"),
     (("output", "every"), 0, "output.every", "must be >= 1"),
     (("output", "vtu"), 1, "output.vtu", "must be true or false"),
     (("output", "monitors", 0, "set"), "nowhere", "output.monitors[0].set",
