@@ -28,7 +28,7 @@ FORMAT = "fdpetsc checkpoint"
 VERSION = 1
 # Scene fields that change neither the solution nor the files written: not compared.
 # output.dir is left out too: the checkpoint is found there (--out or a moved scene file).
-UNCOMPARED = ("title", "source", "base_dir")
+UNCOMPARED = ("title", "source", "base_dir", "overrides")  # overrides: in the sections
 # Compared, but a restart may change it: the load-step controller and Newton's settings decide
 # how the same problem is solved (a run that stalled continues with smaller increments or
 # tighter limits), not which problem.

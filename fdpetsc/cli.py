@@ -32,6 +32,11 @@ def _parser():
             sp.add_argument("--out", metavar="DIR", help="output directory (overrides output.dir)")
         sp.add_argument("--np", type=int, metavar="N", default=None,
                         help="run on N MPI ranks (relaunches under mpirun)")
+        sp.add_argument("--set", dest="overrides", action="append", default=[],
+                        metavar="KEY=VALUE",
+                        help="replace a scene key before the scene is validated: KEY a key "
+                             "path as in scene errors (solver.max_step, beams[0].elements), "
+                             "VALUE in YAML (0.001, [x, y], {damping: 0.1}); repeatable")
         return sp
 
     add("run", "solve the scene from λ = 0 to 1, writing output as it goes").add_argument(
@@ -90,6 +95,24 @@ def _add_variant_commands(sub):
     sp.add_argument("--out", metavar="DIR", help="study directory (overrides the file's out)")
     sp.add_argument("--np", dest="ranks", type=_count, metavar="N", default=None,
                     help="run every run on N MPI ranks")
+
+
+def _overrides(pairs, parser):
+    """``--set KEY=VALUE`` arguments → {key path: value}, VALUE read as YAML like the scene."""
+    from fdpetsc.scene import SceneError, read_yaml
+    from fdpetsc.variants import key_parts
+
+    out = {}
+    for pair in pairs:
+        key, sep, text = pair.partition("=")
+        try:
+            if not sep:
+                raise ValueError("must be KEY=VALUE")
+            key_parts(key)
+            out[key] = read_yaml(text, "--set")
+        except (ValueError, SceneError) as e:
+            parser.error(f"--set {pair}: {e}")
+    return out
 
 
 def mpirun_command(n, argv, module="fdpetsc"):
@@ -175,10 +198,11 @@ def main(argv=None):
 
     if args.command == "post":
         return driver.post(args.dir)
+    overrides = _overrides(getattr(args, "overrides", []), parser)
     if args.command == "run":
-        return driver.run(args.scene, args.out, restart=args.restart)
+        return driver.run(args.scene, args.out, restart=args.restart, overrides=overrides)
     if args.command == "diagnose":
-        return driver.diagnose(args.scene, args.out, args.dlam, args.near)
+        return driver.diagnose(args.scene, args.out, args.dlam, args.near, overrides=overrides)
     if args.command == "sweep":
         from fdpetsc import sweep
 
@@ -188,7 +212,8 @@ def main(argv=None):
         from fdpetsc import study
 
         return study.command(args.study, args.out, args.ranks, petsc_args)
-    return getattr(driver, args.command)(args.scene, getattr(args, "out", None))
+    return getattr(driver, args.command)(args.scene, getattr(args, "out", None),
+                                         overrides=overrides)
 
 
 if __name__ == "__main__":

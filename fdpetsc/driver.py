@@ -35,8 +35,9 @@ class BadInput(Exception):
     pass
 
 
-def prepare(scene_path, out=None):
-    """Scene → Model → Problem, raising BadInput for anything wrong with the input."""
+def prepare(scene_path, out=None, overrides=None):
+    """Scene (with ``overrides``, key path → value) → Model → Problem, raising BadInput for
+    anything wrong with the input."""
     from fdpetsc.geometry import GeometryError
     from fdpetsc.model import ModelError, build_model
     from fdpetsc.scene import SceneError, load_scene
@@ -44,7 +45,7 @@ def prepare(scene_path, out=None):
 
     comm = _comm()
     try:
-        scene = load_scene(scene_path)
+        scene = load_scene(scene_path, overrides=overrides)
         out_dir = writable_dir(os.path.abspath(out), "--out") if out else \
             writable_dir(str(scene.output.dir), "output.dir")
         model = build_model(scene, comm.getSize())
@@ -60,10 +61,10 @@ def prepare(scene_path, out=None):
     return scene, model, problem, checks, out_dir
 
 
-def _prepare_or_report(scene_path, out):
+def _prepare_or_report(scene_path, out, overrides=None):
     """prepare(), or None after reporting the bad input (the caller exits with status 2)."""
     try:
-        return prepare(scene_path, out)
+        return prepare(scene_path, out, overrides)
     except BadInput as exc:
         _error(exc)
         return None
@@ -77,6 +78,9 @@ def _summary_lines(scene, model, problem, checks):
              f"nodes      {lay.n_nodes}",
              f"dofs       {lay.n_dofs}",
              f"terms      {', '.join(problem.term_names)}"]
+    if scene.overrides:
+        lines.append("overrides  " + ", ".join(f"{k} = {json.dumps(v)}"
+                                               for k, v in scene.overrides))
     st = scene.solver.stabilization
     if st is not None:
         when = "after every step" if st.relax == "every_step" else "at λ = 1"
@@ -88,8 +92,8 @@ def _summary_lines(scene, model, problem, checks):
                else "per unit of λ (c / Δλ in a step)")
         momentum = f", momentum β = {st.momentum:g}" if st.momentum > 0 else ""
         lines.append(f"stabilized viscous, damping c = {st.damping:g} N/mm² {per}"
-                     f"{adaptive}{momentum}, relaxed {when} in at most {st.relaxation_steps} repeats "
-                     "(docs/solver.md)")
+                     f"{adaptive}{momentum}, relaxed {when} in at most "
+                     f"{st.relaxation_steps} repeats (docs/solver.md)")
     for r in range(lay.rank_dof_range.size - 1):
         wires = np.nonzero(lay.wire_rank == r)[0]
         if wires.size == 0:
@@ -103,8 +107,8 @@ def _summary_lines(scene, model, problem, checks):
     return lines
 
 
-def check(scene_path, out=None):
-    prepared = _prepare_or_report(scene_path, out)
+def check(scene_path, out=None, overrides=None):
+    prepared = _prepare_or_report(scene_path, out, overrides)
     if prepared is None:
         return EXIT_BAD_INPUT
     scene, model, problem, checks, _ = prepared
@@ -121,8 +125,8 @@ def _make_output(scene, model, problem, out_dir):
                   scene.output.hdf5)
 
 
-def geometry(scene_path, out=None):
-    prepared = _prepare_or_report(scene_path, out)
+def geometry(scene_path, out=None, overrides=None):
+    prepared = _prepare_or_report(scene_path, out, overrides)
     if prepared is None:
         return EXIT_BAD_INPUT
     scene, model, problem, checks, out_dir = prepared
@@ -147,6 +151,8 @@ def _run_summary(scene, model, problem, stepper, status, checks, message=None, l
            "load_factor": stepper.lam if stepper else 0.0,
            "wall_s": wall, "status": status, "checks": checks,
            "mallocs": problem.assembler.mallocs()}
+    if scene.overrides:
+        out["overrides"] = dict(scene.overrides)
     if stepper is not None:
         out["linear_solver"] = stepper.linear_solver()
     out.update(problem.reports())
@@ -196,13 +202,14 @@ def _stepper(scene, problem, out_dir, restart):
     return stepper, saved
 
 
-def run(scene_path, out=None, restart=False):
-    """Solve the scene; with ``restart`` continue from the output directory's checkpoint."""
+def run(scene_path, out=None, restart=False, overrides=None):
+    """Solve the scene (with ``overrides``, key path → value); with ``restart`` continue from
+    the output directory's checkpoint."""
     from fdpetsc import checkpoint
     from fdpetsc.output import Output
     from fdpetsc.solver import SolveFailed, StepRecord
 
-    prepared = _prepare_or_report(scene_path, out)
+    prepared = _prepare_or_report(scene_path, out, overrides)
     if prepared is None:
         return EXIT_BAD_INPUT
     scene, model, problem, checks, out_dir = prepared
@@ -264,14 +271,14 @@ def run(scene_path, out=None, restart=False):
     return EXIT_OK
 
 
-def diagnose(scene_path, out=None, dlam=None, near=(), count=3):
+def diagnose(scene_path, out=None, dlam=None, near=(), count=3, overrides=None):
     """Solve the next increment again from the output directory's checkpoint (the first
     from λ = 0 without one) and print the per-iterate report of ``fdpetsc.diagnose``;
     writes nothing. Exit status 0 if the increment converged, 1 if not."""
     from fdpetsc import checkpoint
     from fdpetsc import diagnose as report
 
-    prepared = _prepare_or_report(scene_path, out)
+    prepared = _prepare_or_report(scene_path, out, overrides)
     if prepared is None:
         return EXIT_BAD_INPUT
     scene, model, problem, checks, out_dir = prepared

@@ -179,6 +179,34 @@ def test_check_prints_the_model_summary(tmp_path):
     assert sorted(os.listdir(tmp_path)) == ["scene.yaml"]  # check writes nothing
 
 
+def test_set_replaces_scene_keys_before_the_scene_is_validated(tmp_path):
+    """24 wires × 120 elements: 121 end nodes × 9 DOFs + 120 middle nodes × 3 per wire."""
+    path = write_scene(tmp_path, braid_scene())
+    r = run_cli(["check", path, "--set", "braid.elements_per_wire=120",
+                 "--set", "boundary[0].fix=[x, y, z]"])
+    assert r.returncode == 0, r.stderr
+    assert re.search(r"^elements\s+2880$", r.stdout, re.M)
+    assert re.search(r"^dofs\s+34776$", r.stdout, re.M)
+    assert ('overrides  braid.elements_per_wire = 120, boundary[0].fix = ["x", "y", "z"]'
+            in r.stdout)
+
+
+@pytest.mark.parametrize("pair,fragment", [
+    ("solver.max_step", "--set solver.max_step: must be KEY=VALUE"),
+    ("braid..radius=1", "is not a scene key path"),
+    ("boundary[3].set=front", "boundary has 1 entries, no [3]"),
+    ("braid.elements_per_wire=-3", "braid.elements_per_wire: must be"),
+    ("solver.stabilization={damping: 0.1, momentum: 2}", "solver.stabilization.momentum: must be < 1"),
+    ("solver.max_step=[0.1", "invalid YAML"),
+])
+def test_set_errors_exit_2_and_name_the_key(tmp_path, pair, fragment):
+    path = write_scene(tmp_path, braid_scene())
+    r = run_cli(["run", path, "--set", pair])
+    assert r.returncode == 2
+    assert fragment in r.stderr
+    assert sorted(os.listdir(tmp_path)) == ["scene.yaml"]
+
+
 def test_check_under_mpirun_prints_the_partition(tmp_path):
     path = write_scene(tmp_path, braid_scene())
     r = run_cli(["check", path], ranks=2)

@@ -325,15 +325,16 @@ def test_nodes_with_dirichlet_conditions_are_not_damped(tmp_path):
 
 def test_a_restart_may_switch_the_stabilization_on(tmp_path):
     """The stabilization is no Term of the checkpoint: the pendulum that stopped without it
-    continues from its last converged step (λ = 0) with it, and ends hanging."""
+    continues from its last converged step (λ = 0) with it (``--set``, the scene file
+    unchanged), and ends hanging."""
     free = write_scene(tmp_path, pendulum("out"), "pendulum.yaml")
     assert run_inprocess("run", free) == 1
-    stab = write_scene(tmp_path, pendulum("out", {"damping": 0.1}), "pendulum.yaml")
     from fdpetsc.cli import main
 
-    assert main(["run", stab, "--restart"]) == 0
+    assert main(["run", free, "--restart", "--set", "solver.stabilization={damping: 0.1}"]) == 0
     run = read_run(tmp_path / "out")
     assert run["status"] == "converged" and run["terms"] == ["beam elasticity", "nodal loads"]
+    assert run["overrides"] == {"solver.stabilization": {"damping": 0.1}}
     tip = read_monitors(tmp_path / "out")[-1]
     assert tip["tip.y"] == pytest.approx(-L * (1 + 1.0 / (E * math.pi * R**2)), rel=1e-9)
 

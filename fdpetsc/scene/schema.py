@@ -526,6 +526,7 @@ class Scene:
     title: Optional[str] = None
     source: Optional[Path] = None  # the scene file, None for a dict
     base_dir: Path = field(default_factory=Path.cwd)
+    overrides: Tuple[Tuple[str, object], ...] = ()  # (key path, value) set on the command line
 
 
 # ----------------------------------- parsing -------------------------------------------
@@ -1293,30 +1294,48 @@ def read_yaml(text, file=None):
         raise SceneError("", f"invalid YAML: {e}", file) from None
 
 
-def load_scene(path_or_dict, base_dir=None):
-    """Load and validate a scene: a file path (str / PathLike) or an already-parsed dict.
+def load_scene(path_or_dict, base_dir=None, overrides=None):
+    """Load and validate a scene: a file path (str / PathLike) or an already-parsed dict,
+    with ``overrides`` (key path → value, ``fdpetsc run --set``) replacing keys before it is
+    validated.
 
     Relative paths in the scene (output.dir) are resolved against ``base_dir``, which
     defaults to the scene file's folder (for a dict: the current working directory).
     Raises SceneError (first problem found) for any bad input.
     """
     if isinstance(path_or_dict, dict):
-        return parse_scene(path_or_dict, base_dir=base_dir)
-    if not isinstance(path_or_dict, (str, os.PathLike)):
+        data, stem, source, file = path_or_dict, "scene", None, None
+    elif isinstance(path_or_dict, (str, os.PathLike)):
+        path = Path(path_or_dict)
+        try:
+            text = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as e:
+            reason = getattr(e, "strerror", None) or str(e)
+            raise SceneError("", f"cannot read scene file '{path}': {reason}", str(path)) from None
+        data = read_yaml(text, str(path))
+        if data is None:
+            raise SceneError("", f"scene file '{path}' is empty", str(path))
+        stem, source, file = path.stem, path.resolve(), str(path)
+        base_dir = base_dir if base_dir is not None else source.parent
+    else:
         raise SceneError("", f"expected a scene file path or a mapping "
                              f"(got {type(path_or_dict).__name__})")
-    path = Path(path_or_dict)
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        reason = getattr(e, "strerror", None) or str(e)
-        raise SceneError("", f"cannot read scene file '{path}': {reason}", str(path)) from None
-    data = read_yaml(text, str(path))
-    if data is None:
-        raise SceneError("", f"scene file '{path}' is empty", str(path))
-    try:
-        return parse_scene(data, base_dir=base_dir if base_dir is not None else
-                           path.resolve().parent, stem=path.stem, source=path.resolve())
+        if overrides:
+            data = _overridden(data, overrides)
+        scene = parse_scene(data, base_dir=base_dir, stem=stem, source=source)
     except SceneError as e:
-        e.file = str(path)
+        e.file = file
         raise
+    return replace(scene, overrides=tuple(overrides.items())) if overrides else scene
+
+
+def _overridden(data, overrides):
+    """The scene mapping with the ``--set`` keys replaced (fdpetsc.variants.override)."""
+    from fdpetsc.variants import override
+
+    mapping(data, "", "a mapping of top-level keys (beams, braid, node_sets, ...)")
+    try:
+        return override(data, overrides)
+    except ValueError as e:
+        raise SceneError("", f"--set {e}") from None
