@@ -108,7 +108,11 @@ def _overrides(pairs, parser):
         try:
             if not sep:
                 raise ValueError("must be KEY=VALUE")
-            key_parts(key)
+            parts = key_parts(key)
+            for other in out:  # one would silently replace (part of) the other
+                shorter, longer = sorted((parts, key_parts(other)), key=len)
+                if longer[:len(shorter)] == shorter:
+                    raise ValueError(f"overlaps --set {other}=…: set each key once")
             out[key] = read_yaml(text, "--set")
         except (ValueError, SceneError) as e:
             parser.error(f"--set {pair}: {e}")
@@ -182,6 +186,7 @@ def main(argv=None):
         if MPI.COMM_WORLD.Get_size() > 1:
             parser.error(f"{args.command} runs in one process (not under mpirun); --np N runs "
                          "each variant on N ranks")
+    overrides = _overrides(getattr(args, "overrides", []), parser)  # before a relaunch
     if getattr(args, "np", None):
         from mpi4py import MPI
 
@@ -198,7 +203,6 @@ def main(argv=None):
 
     if args.command == "post":
         return driver.post(args.dir)
-    overrides = _overrides(getattr(args, "overrides", []), parser)
     if args.command == "run":
         return driver.run(args.scene, args.out, restart=args.restart, overrides=overrides)
     if args.command == "diagnose":

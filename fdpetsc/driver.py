@@ -199,7 +199,28 @@ def _stepper(scene, problem, out_dir, restart):
     stepper = LoadStepper(problem, scene.solver, log=_say)
     if saved is not None:
         stepper.restore(saved["stepper"])
+        saved["notes"] = _continue_with_changes(scene, problem, stepper, saved)
     return stepper, saved
+
+
+def _continue_with_changes(scene, problem, stepper, saved):
+    """Let a restart (or a diagnosis) continue with the scene's changed solver or line
+    contact settings; the lines that say so."""
+    notes = []
+    if "solver" in saved["changed_sections"]:
+        stepper.dlam = min(stepper.dlam, scene.solver.max_step)
+        notes.append("the solver settings differ from those of the checkpoint's run: "
+                     "continuing with this scene's (the next Δλ at most its max_step)")
+    from fdpetsc import checkpoint
+
+    if checkpoint.LINE_CONTACT in saved["changed_sections"]:
+        problem.line_contact_changed(stepper.steps_done)
+        notes.append("the line contact settings differ from those of the checkpoint's run: "
+                     f"continuing with this scene's from step {stepper.steps_done}")
+    if problem.stabilization is not None and problem.stabilization.momentum > 0.0:
+        notes.append("the last step's motion is not in the checkpoint: the first increment "
+                     "has no momentum (solver.stabilization.momentum)")
+    return notes
 
 
 def run(scene_path, out=None, restart=False, overrides=None):
@@ -245,14 +266,8 @@ def run(scene_path, out=None, restart=False, overrides=None):
     if saved is None:
         write(StepRecord(0, 0.0, 0.0, 0, 0.0, 0, 0.0, []))
     else:
-        if "solver" in saved["changed_sections"]:
-            stepper.dlam = min(stepper.dlam, scene.solver.max_step)
-            _say("the solver settings differ from those of the checkpoint's run: continuing "
-                 "with this scene's (the next Δλ at most its max_step)")
-        if checkpoint.LINE_CONTACT in saved["changed_sections"]:
-            problem.line_contact_changed(stepper.steps_done)
-            _say("the line contact settings differ from those of the checkpoint's run: "
-                 f"continuing with this scene's from step {stepper.steps_done}")
+        for note in saved["notes"]:
+            _say(note)
         _say(f"restarted from step {stepper.steps_done} at λ = {stepper.lam:.6f} (checkpoint "
              f"written on {saved['ranks']} rank(s)); next Δλ = {stepper.dlam:.3e}")
         output.write_summary(_run_summary(scene, model, problem, stepper, "running", checks))
@@ -301,6 +316,8 @@ def diagnose(scene_path, out=None, dlam=None, near=(), count=3, overrides=None):
                "no next increment to diagnose")
         return EXIT_BAD_INPUT
     else:
+        for note in saved["notes"]:
+            _say(note)
         _say(f"from the checkpoint of step {stepper.steps_done} (λ = {stepper.lam:.6f})")
     recorder = report.IterateRecorder(problem, stepper)
     stepper.snes.setMonitor(recorder)

@@ -31,7 +31,8 @@ tube that compresses it — is dragged only by the fraction 1 − β of it: for 
 R = K U − λ f the steady lag of the ramp is (1 − β) c K⁻¹ M K⁻¹ f. It is the heavy-ball
 iteration (Polyak) of the gradient flow, a pseudo-inertia; β → 1 undamps it. Only a step that
 was easy (at most ``easy_iterations``) passes its motion on: the path's smooth motion
-continues, a snap (a hard step) would be carried on past the state it snaps to. The first
+continues, a snap (a hard step) would be carried on past the state it snaps to. An attempt
+cut after a failure keeps the shift of the last easy step, scaled to its shorter Δλ. The first
 step (and the first after a restart: ΔU_{n−1} is not checkpointed) has no momentum, and the
 relaxation repeats have none (their reference is the state they repeat from).
 

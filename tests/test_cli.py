@@ -195,7 +195,8 @@ def test_set_replaces_scene_keys_before_the_scene_is_validated(tmp_path):
     ("solver.max_step", "--set solver.max_step: must be KEY=VALUE"),
     ("braid..radius=1", "is not a scene key path"),
     ("boundary[3].set=front", "boundary has 1 entries, no [3]"),
-    ("braid.elements_per_wire=-3", "braid.elements_per_wire: must be"),
+    ("braid.elements_per_wire=-3",
+     "braid.elements_per_wire: must be >= 1 (got -3) (set by --set)"),
     ("solver.stabilization={damping: 0.1, momentum: 2}", "solver.stabilization.momentum: must be < 1"),
     ("solver.max_step=[0.1", "invalid YAML"),
 ])
@@ -204,6 +205,20 @@ def test_set_errors_exit_2_and_name_the_key(tmp_path, pair, fragment):
     r = run_cli(["run", path, "--set", pair])
     assert r.returncode == 2
     assert fragment in r.stderr
+    assert sorted(os.listdir(tmp_path)) == ["scene.yaml"]
+
+
+@pytest.mark.parametrize("pairs", [["solver.steps=4", "solver.steps=5"],
+                                   ["solver.stabilization.momentum=0.5",
+                                    "solver.stabilization={damping: 0.1}"]])
+def test_set_of_overlapping_keys_exits_2_before_mpirun(tmp_path, pairs):
+    """One would silently replace the other; the check comes before ``--np`` relaunches, so
+    the error is printed once."""
+    path = write_scene(tmp_path, braid_scene())
+    r = run_cli(["run", path, "--np", "2", "--set", pairs[0], "--set", pairs[1]])
+    assert r.returncode == 2
+    first_key = pairs[0].split("=")[0]
+    assert r.stderr.count(f"--set {pairs[1]}: overlaps --set {first_key}=…") == 1
     assert sorted(os.listdir(tmp_path)) == ["scene.yaml"]
 
 

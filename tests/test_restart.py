@@ -404,6 +404,21 @@ def test_a_scene_field_added_later_leaves_the_digests_of_older_scenes_alone():
     assert _plain(StepwiseMotion(**motion, rounding=0.25))["rounding"] == 0.25
 
 
+
+def test_the_stabilization_keys_added_later_leave_older_solver_digests_alone():
+    """`solver.stabilization.pseudo_time` and `momentum` at their defaults leave the
+    stabilization section with the keys it had before them."""
+    from fdpetsc.checkpoint import _plain
+    from fdpetsc.scene.schema import Stabilization
+
+    older = {"damping", "relaxation_steps", "relax", "relaxation_tolerance", "max_damping",
+             "damping_factor"}
+    assert set(_plain(Stabilization(damping=0.1, relaxation_steps=8))) == older
+    changed = _plain(Stabilization(damping=0.1, relaxation_steps=8, pseudo_time="load_factor",
+                                   momentum=0.9))
+    assert changed["pseudo_time"] == "load_factor" and changed["momentum"] == 0.9
+
+
 # -------------------------------------------------------------- contact state round trip
 def test_contact_state_survives_the_checkpoint(tmp_path):
     """The state a continuation needs comes back exactly: contact histories (normal and

@@ -263,6 +263,43 @@ def test_momentum_removes_its_share_of_the_drag_of_a_steady_motion(tmp_path):
         assert errors[1] / errors[0] == pytest.approx(0.5, abs=0.15)
 
 
+def test_momentum_records_the_steps_rotation_before_the_triads_are_rebased(tmp_path,
+                                                                           monkeypatch):
+    """The shift of the next step is the motion of this one, rotations included: in the
+    plane cantilever every triad turns about z, so the step's rotation increment ψ at the
+    tip is the change of its total rotation log(Λ Λ_0ᵀ) over the step (results.h5); after
+    the re-base ψ = 0 in U, which a record taken then would hold instead."""
+    import h5py
+
+    from fdpetsc.stabilization import ViscousStabilization
+
+    recorded = []
+    after_step = ViscousStabilization.after_step
+
+    layout = build_layout([16], 1)
+    tip = layout.rotation_dofs(layout.elements[-1:, 1])[0]
+
+    def spy(self, easy):
+        if self.last_step is not None:
+            row = np.nonzero((self.dofs == tip).all(axis=1))[0][0]
+            recorded.append(self.last_step[0][row].copy())
+        return after_step(self, easy)
+
+    monkeypatch.setattr(ViscousStabilization, "after_step", spy)
+    scene = stabilized_cantilever("out", 0.25, 0)
+    scene["solver"].update(steps=8, max_step=0.125, easy_iterations=10)
+    scene["solver"]["stabilization"].update(pseudo_time="load_factor", momentum=0.5)
+    path = write_scene(tmp_path, scene)
+    assert run_inprocess("run", path) == 0
+    with h5py.File(tmp_path / "out" / "results.h5", "r") as h5:
+        steps = h5["steps"]
+        theta = np.array([steps[k]["rotation_vector"][-1] for k in sorted(steps)])
+    psi = np.diff(theta, axis=0)
+    assert len(recorded) == len(psi) >= 8  # every accepted step (one of them after a cut)
+    assert np.abs(psi[:, 2]).min() > 1e-2 and np.abs(psi[:, :2]).max() < 1e-12
+    assert np.array(recorded) == pytest.approx(psi, abs=1e-9)
+
+
 def test_a_hard_step_passes_no_momentum_on(tmp_path, monkeypatch):
     """Only an easy step's motion is the path's: after a hard one the next step starts from
     U_n itself."""
@@ -276,6 +313,17 @@ def test_a_hard_step_passes_no_momentum_on(tmp_path, monkeypatch):
     assert stab.last_step is not None
     stab.after_step(False)
     assert stab.last_step is None
+
+
+def test_momentum_with_relaxation_ends_at_the_static_solution(tmp_path):
+    """The pendulum with momentum, every step relaxed: it swings down in its first step
+    (after cuts) and every state after is the hanging one, to the relaxation's tolerance."""
+    path = write_scene(tmp_path, pendulum("out", {"damping": 0.1, "momentum": 0.9}))
+    assert run_inprocess("run", path) == 0
+    tip = read_monitors(tmp_path / "out")
+    for row in tip[1:]:
+        assert row["tip.x"] == pytest.approx(0.0, abs=1e-6)
+    assert tip[-1]["tip.y"] == pytest.approx(-L * (1 + 1.0 / (E * math.pi * R**2)), rel=1e-9)
 
 
 def test_damping_per_unit_load_factor_stiffens_a_cut_step(tmp_path):

@@ -467,8 +467,11 @@ class Stabilization:
     # Adaptive damping: the largest c (None: c stays ``damping``) and its factor per change
     max_damping: Optional[float] = None
     damping_factor: Optional[float] = None
-    pseudo_time: str = "step"  # "step" (c per load step) or "load_factor" (c per unit of λ)
-    momentum: float = 0.0  # β: the reference shifted by β × the last step's motion
+    # "step" (c per load step) or "load_factor" (c per unit of λ); compared only when set, so
+    # that the checkpoints of earlier runs keep their solver digest
+    pseudo_time: str = field(default="step", metadata={"compared_when_set": True})
+    # β: the reference shifted by β × the last step's motion
+    momentum: float = field(default=0.0, metadata={"compared_when_set": True})
 
 
 @_frozen
@@ -1325,6 +1328,9 @@ def load_scene(path_or_dict, base_dir=None, overrides=None):
             data = _overridden(data, overrides)
         scene = parse_scene(data, base_dir=base_dir, stem=stem, source=source)
     except SceneError as e:
+        if overrides and any(e.path == k or e.path.startswith((f"{k}.", f"{k}["))
+                             for k in overrides):
+            raise SceneError(e.path, f"{e.message} (set by --set)", file) from None
         e.file = file
         raise
     return replace(scene, overrides=tuple(overrides.items())) if overrides else scene
