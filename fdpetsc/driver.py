@@ -217,8 +217,9 @@ def _continue_with_changes(scene, problem, stepper, saved):
         problem.line_contact_changed(stepper.steps_done)
         notes.append("the line contact settings differ from those of the checkpoint's run: "
                      f"continuing with this scene's from step {stepper.steps_done}")
-    if problem.stabilization is not None and problem.stabilization.momentum > 0.0:
-        notes.append("the last step's motion is not in the checkpoint: the first increment "
+    stab = problem.stabilization
+    if stab is not None and stab.momentum > 0.0 and stab.last_step is None:
+        notes.append("the checkpoint holds no motion of an easy step: the first increment "
                      "has no momentum (solver.stabilization.momentum)")
     return notes
 

@@ -387,14 +387,19 @@ class Problem:
         carry what identifies them, e.g. pair keys); its other values are rank 0's."""
         U = self.gather(self.assembler.U)
         parts = [self.comm.tompi4py().gather(t.checkpoint()) for t in self._state_terms]
+        momentum = (self.stabilization.momentum_checkpoint()
+                    if self.stabilization is not None else None)
         if self.rank != 0:
             return None
         terms = {f"{i:02d}": {k: np.concatenate([p[k] for p in ranks]) if isinstance(v, np.ndarray)
                               else v for k, v in ranks[0].items()}
                  for i, ranks in enumerate(parts)}
-        return {"U": U, "Qn": self.model.kinematics.Qn.copy(), "lam": self.lam,
-                "term_names": self.term_names, "terms": terms,
-                "timers": dict(self.timers.seconds), "wall_total": self.timers.summary()["total"]}
+        out = {"U": U, "Qn": self.model.kinematics.Qn.copy(), "lam": self.lam,
+               "term_names": self.term_names, "terms": terms,
+               "timers": dict(self.timers.seconds), "wall_total": self.timers.summary()["total"]}
+        if momentum:
+            out["momentum"] = momentum
+        return out
 
     def line_contact_changed(self, step):
         """A restart at ``step`` added or changed line contact (``checkpoint.LINE_CONTACT``)."""
@@ -412,6 +417,8 @@ class Problem:
         self.lam = state["lam"]
         for i, t in enumerate(self._state_terms):
             t.restore(state["terms"][f"{i:02d}"])
+        if self.stabilization is not None and "momentum" in state:
+            self.stabilization.momentum_restore(state["momentum"])
         asm.rebuild_pattern()
         asm.invalidate()
         self.timers.seconds.update(_exclusive_phases(state["timers"]))

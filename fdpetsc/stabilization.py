@@ -33,7 +33,7 @@ iteration (Polyak) of the gradient flow, a pseudo-inertia; β → 1 undamps it. 
 was easy (at most ``easy_iterations``) passes its motion on: the path's smooth motion
 continues, a snap (a hard step) would be carried on past the state it snaps to. An attempt
 cut after a failure keeps the shift of the last easy step, scaled to its shorter Δλ. The first
-step (and the first after a restart: ΔU_{n−1} is not checkpointed) has no momentum, and the
+step has no momentum (a restart continues with the checkpoint's ΔU_{n−1}), and the
 relaxation repeats have none (their reference is the state they repeat from).
 
 It is the static counterpart of a viscous foundation: modes the structure resists only
@@ -96,6 +96,7 @@ class ViscousStabilization:
         self.per_load_factor = pseudo_time == "load_factor"
         self.increment = 1.0  # the pseudo-time of the step: 1, or its Δλ (per_load_factor)
         self.momentum = float(momentum)
+        self.n_dofs = lay.n_dofs
         self.dlam = None  # Δλ of the increment being solved
         self.last_step = None  # (ΔU_{n−1} on self.dofs, Δλ_{n−1}) for the momentum
         self.base_damping = float(damping)  # the scene's c
@@ -150,6 +151,27 @@ class ViscousStabilization:
         momentum of the next."""
         if self.momentum > 0.0:
             self.last_step = (view.values(self.dofs) - self.start, self.dlam)
+
+    def momentum_checkpoint(self):
+        """ΔU_{n−1} for a restart (collective; rank 0 gets it, None elsewhere): the momentum's
+        last step as a vector of all DOFs (global numbering, so any number of ranks may
+        restart from it) and its Δλ; {} without one."""
+        last = self.last_step if self.momentum > 0.0 else None
+        parts = self.mpi.gather(None if last is None else (self.dofs.ravel(), last[0].ravel()))
+        if self.mpi.rank != 0:
+            return None
+        if last is None:
+            return {}
+        full = np.zeros(self.n_dofs)
+        for dofs, values in parts:
+            full[dofs] = values
+        return {"last_step": full, "last_dlam": last[1]}
+
+    def momentum_restore(self, state):
+        """Continue the momentum from ``momentum_checkpoint()`` (this rank's rows)."""
+        if self.momentum > 0.0 and "last_step" in state:
+            self.last_step = (np.asarray(state["last_step"])[self.dofs],
+                              float(state["last_dlam"]))
 
     def hold(self, view):
         """Reference at the accepted state: r_S vanishes there until the next step begins."""

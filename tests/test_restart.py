@@ -211,9 +211,19 @@ def wires_alongside():
     return s
 
 
+def cantilever_with_momentum():
+    """The momentum's shift is the last easy step's motion: the restart must continue it."""
+    s = cantilever()
+    s["solver"].update(max_iterations=8, easy_iterations=8)
+    s["solver"]["stabilization"] = {"damping": 0.02, "pseudo_time": "load_factor",
+                                    "momentum": 0.9, "relax": "final"}
+    return s
+
+
 @pytest.mark.parametrize("scene, after_step", [(cantilever, 6), (pressed_beams, 2),
-                                               (ring_in_tube, 3), (wires_alongside, 2)],
-                         ids=["cantilever", "contact", "tube", "line_contact"])
+                                               (ring_in_tube, 3), (wires_alongside, 2),
+                                               (cantilever_with_momentum, 4)],
+                         ids=["cantilever", "contact", "tube", "line_contact", "momentum"])
 def test_killed_run_restarts_to_the_uninterrupted_result(tmp_path, scene, after_step, capsys):
     path = write_scene(tmp_path, scene())
     assert run_inprocess("run", path, tmp_path / "whole") == 0
