@@ -36,8 +36,16 @@
 # added at step 87; run from λ = 0 with it (2026-12-23) it stalled at λ = 0.175, in rings of
 # near-parallel wires; with max_damping it passes there and stalls at λ = 0.192 (24 steps,
 # 30 min on 2 ranks), held by the drag millimetres of sliding away from equilibrium;
-# restarted with max_iterations 100 it went on to λ = 0.209 (steps of 12–91 iterations). A stopped run continues from its checkpoint with
-# `fdpetsc run cases/stepwise/stepwise_wide_end.yaml --np 2 --restart`.
+# restarted with max_iterations 100 (`--restart --set solver.max_iterations=100`) it went on
+# to λ = 0.209 (steps of 12–91 iterations). There it continued with the damping per unit of λ
+# and momentum (docs/solver.md "Pseudo-time", "Momentum": the drag had been resisting the
+# braid's lengthening, a third of the tube's radial force), to λ = 0.257, and, with the line
+# contact blended at 30–40° (a point contact of near-parallel wires whose history normal said
+# they had passed through each other), to λ = 0.2587 (2026-12-23, docs/validation.md):
+#   fdpetsc run cases/stepwise/stepwise_wide_end.yaml --np 2 --restart \
+#     --set solver.steps=1000 --set solver.max_step=0.001 --set solver.max_iterations=40 \
+#     --set "solver.stabilization={damping: 0.01, relax: final, pseudo_time: load_factor, momentum: 0.9}" \
+#     --set "contact.beam_to_beam.line_contact.shift_angles=[30, 40]"
 title: stepwise compression (PED, braiding angle 137.6°, held at its wide end)
 braid:
   wires_per_family: 24
