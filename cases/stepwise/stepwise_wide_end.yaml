@@ -41,7 +41,9 @@
 # and momentum (docs/solver.md "Pseudo-time", "Momentum": the drag had been resisting the
 # braid's lengthening, a third of the tube's radial force), to λ = 0.257, and, with the line
 # contact blended at 30–40° (a point contact of near-parallel wires whose history normal said
-# they had passed through each other), to λ = 0.2587 (2026-12-23, docs/validation.md):
+# they had passed through each other), to λ = 0.2587 (2026-12-23, docs/validation.md), where
+# that point contact stalled it; such a point now takes the side of its line contact
+# (docs/contact.md), and the stalled increment converges. To continue:
 #   fdpetsc run cases/stepwise/stepwise_wide_end.yaml --np 2 --restart \
 #     --set solver.steps=1000 --set solver.max_step=0.001 --set solver.max_iterations=40 \
 #     --set "solver.stabilization={damping: 0.01, relax: final, pseudo_time: load_factor, momentum: 0.9}" \

@@ -110,6 +110,9 @@ class BeamToBeamContact:
         self.line_history = PairHistory({"n": ((n_gp, 3), 0.0), "has": ((n_gp,), False),
                                          "eta": ((n_gp,), np.nan)})
         self._line_start = np.zeros((0, n_gp))  # each candidate's η warm starts
+        # A restarted run turns its crossed points to their line contact's side at its first
+        # converged state, before the first step (``init_history``).
+        self._line_side_pending = False
         self._evaluation = None  # ``pairs.ElementPairs`` of the last evaluation
         self._line = None  # ``line.LineResult`` of the last evaluation (with line contact)
         self._wp = np.zeros(0)  # point-contact weight w_p of each row of the last evaluation
@@ -188,7 +191,15 @@ class BeamToBeamContact:
 
     def init_history(self, view):
         """History of candidates that have none, from the current converged state (called
-        once the ghosts of new pairs are imported)."""
+        once the ghosts of new pairs are imported); after a restart, also the point
+        histories of ``_line_side``."""
+        if self._line_side_pending and self.line is not None:
+            out = self._evaluate(view, self.pairs, 0.0, self.s.history_normal)
+            line = self._evaluate_line(view, self.pairs, 0.0, self.s.history_normal)
+            turn = self._line_side(self.pairs, out.result, line)
+            self.history.store(self._key(self.pairs[turn]), n=-out.result.normal_next[turn],
+                               xi=out.own[turn])
+        self._line_side_pending = False
         keys = self._key(self.pairs)
         need = self.pairs[~np.isin(keys, self.history.key)]
         if need.size:
@@ -200,6 +211,23 @@ class BeamToBeamContact:
             need = self.pairs[~np.isin(keys, self.line_history.key)]
             if need.size:
                 self._store_line_history(need, self._evaluate_line(view, need, 0.0, False))
+
+    def _line_side(self, p, res, line):
+        """Rows of the pairs p whose point contact is crossed (s = −1: the wires on the other
+        side of its history normal, ḡ = −d − R1 − R2) while the line contact of the same
+        element pair has weighted Gauss points judged against a history of their own and none
+        of them is crossed. Where wires lie along each other the closest point slides far for
+        a small motion, and the normal a point contact kept from another point of the valley
+        may say the wires passed through each other when they did not (the full PED at
+        λ = 0.2568: ḡ = −62 µm at the point, +2.3 µm at the Gauss points of the same pair,
+        and every increment failed). The Gauss points' side is the wires' side: those rows'
+        point contacts take their present normal +n as history normal."""
+        _, hist = self.line_history.lookup(self._key(p))
+        judged = line.weighted & hist["has"]
+        reach = (self.radius[p[:, 0]] + self.radius[p[:, 1]])[:, None]
+        crossed = judged & (line.gap <= -reach)
+        return (_keeps_history(res) & (res.sign < 0.0) & judged.any(axis=1)
+                & ~crossed.any(axis=1))
 
     def _store_line_history(self, p, line):
         """Each held Gauss point's normal and η become its history; the others lose theirs
@@ -426,7 +454,11 @@ class BeamToBeamContact:
         res = self._last
         penetrating, _ = self._degenerate_penetration(res)  # against the previous history
         kept = _keeps_history(res)
-        self.history.store(self._key(self._evaluated[kept]), n=res.normal_next[kept],
+        normal = res.normal_next.copy()
+        if self.line is not None:
+            turn = self._line_side(self._evaluated, res, self._line)
+            normal[turn] = -normal[turn]
+        self.history.store(self._key(self._evaluated[kept]), n=normal[kept],
                            xi=self._evaluation.own[kept])
         line_active = 0
         gaps = [res.gap[_weighted_points(res, self._wp)]]
@@ -568,6 +600,7 @@ class BeamToBeamContact:
 
         self.history.restore(state, "hist", mine)
         self.line_history.restore(state, "line", mine)
+        self._line_side_pending = True
         pairs = owned(state["pairs"])
         self._set_candidates(pairs, np.full(pairs.shape[0], -np.inf))  # evaluated until a search
         self.pattern_pairs = owned(state["pattern_pairs"])

@@ -1,4 +1,5 @@
 """Line contact inside the solver: wires lying along each other, 1 vs 2 ranks."""
+import numpy as np
 import pytest
 
 from tests.conftest import assert_same_monitors, read_run, run_cli, run_inprocess, write_scene
@@ -46,3 +47,61 @@ def test_alongside_one_vs_two_ranks(tmp_path):
     assert one["contact"]["line_active_points"] > 0
     assert two["contact"]["line_active_points"] == one["contact"]["line_active_points"]
     assert two["contact"]["min_gap"] == pytest.approx(one["contact"]["min_gap"], rel=1e-8)
+
+
+def test_a_crossed_point_contact_takes_the_side_of_its_line_contact(tmp_path):
+    """At 15° (between the shift angles 10° and 20°) a touching crossing has both a point
+    contact and weighted Gauss points. A point history normal turned over (the stale normal
+    of a closest point that slid along near-parallel wires) makes the point contact crossed,
+    ḡ = −d − R1 − R2, while the Gauss points, judged against their own histories, are not:
+    the converged state's point history takes the wires' side again. Turned over with the
+    Gauss points' histories too (the wires did pass through each other), it stays. A restart
+    turns such a point at its restored state."""
+    from fdpetsc.contact.pairs import STATUS_ACTIVE
+    from fdpetsc.driver import prepare
+
+    scene = crossing_beams(2 * R - 0.002, n_a=6, n_b=6, angle_deg=15.0)
+    scene["contact"]["beam_to_beam"]["line_contact"] = dict(LINE)
+    _, _, problem, _, _ = prepare(write_scene(tmp_path, scene))
+    U = problem.assembler.U
+    problem.begin_step(U, 1.0)
+    term = next(t for t in problem.terms if t.name == "beam-to-beam contact")
+    view = problem.assembler.view(U)
+
+    def evaluate():
+        term.evaluate(view, 1.0, False, every_candidate=True)
+        return term._evaluated, term._last, term._line
+
+    pairs, res, line = evaluate()
+    rows = (res.status == STATUS_ACTIVE) & line.weighted.any(axis=1)
+    assert rows.any() and (res.sign[rows] > 0).all()
+    keys = term._key(pairs[rows])
+
+    def turn_point_history():
+        _, h = term.history.lookup(keys)
+        term.history.store(keys, n=-h["n"], xi=h["xi"])
+
+    def point_history_side():
+        _, h = term.history.lookup(keys)
+        return np.einsum("ij,ij->i", h["n"], evaluate()[1].normal[rows])
+
+    turn_point_history()
+    pairs, res, line = evaluate()
+    assert (res.sign[rows] < 0).all()
+    assert (res.gap[rows] < -2 * R).all()
+    term.accept_step(view)
+    assert (point_history_side() > 0).all()
+
+    turn_point_history()
+    _, lh = term.line_history.lookup(keys)
+    term.line_history.store(keys, n=-lh["n"], has=lh["has"], eta=lh["eta"])
+    evaluate()
+    term.accept_step(view)
+    assert (point_history_side() < 0).all()
+
+    # A checkpoint written with a point turned over (line histories on the wires' side
+    # again): the restarted run turns it back before its first step.
+    term.line_history.store(keys, n=lh["n"], has=lh["has"], eta=lh["eta"])
+    term.restore(term.checkpoint())
+    problem.begin_step(U, 1.0)
+    assert (point_history_side() > 0).all()
