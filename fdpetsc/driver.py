@@ -206,13 +206,13 @@ def _stepper(scene, problem, out_dir, restart):
 def _continue_with_changes(scene, problem, stepper, saved):
     """Let a restart (or a diagnosis) continue with the scene's changed solver or line
     contact settings; the lines that say so."""
+    from fdpetsc import checkpoint
+
     notes = []
     if "solver" in saved["changed_sections"]:
         stepper.dlam = min(stepper.dlam, scene.solver.max_step)
         notes.append("the solver settings differ from those of the checkpoint's run: "
                      "continuing with this scene's (the next Δλ at most its max_step)")
-    from fdpetsc import checkpoint
-
     if checkpoint.LINE_CONTACT in saved["changed_sections"]:
         problem.line_contact_changed(stepper.steps_done)
         notes.append("the line contact settings differ from those of the checkpoint's run: "

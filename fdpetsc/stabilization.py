@@ -94,10 +94,9 @@ class ViscousStabilization:
                  pseudo_time="step", momentum=0.0):
         lay, kin = model.layout, model.kinematics
         self.per_load_factor = pseudo_time == "load_factor"
-        self.increment = 1.0  # the pseudo-time of the step: 1, or its Δλ (per_load_factor)
         self.momentum = float(momentum)
         self.n_dofs = lay.n_dofs
-        self.dlam = None  # Δλ of the increment being solved
+        self.dlam = 1.0  # Δλ of the increment being solved (``set_increment``)
         self.last_step = None  # (ΔU_{n−1} on self.dofs, Δλ_{n−1}) for the momentum
         self.base_damping = float(damping)  # the scene's c
         self.damping = self.base_damping  # the c of the step (adaptive: between base and max)
@@ -135,7 +134,7 @@ class ViscousStabilization:
         shifted by the momentum."""
         self.start = view.values(self.dofs)
         self.reference = self.start
-        if self.momentum > 0.0 and self.last_step is not None and self.dlam is not None:
+        if self.momentum > 0.0 and self.last_step is not None:
             last, last_dlam = self.last_step
             self.reference = self.start + (self.momentum * self.dlam / last_dlam) * last
 
@@ -143,8 +142,11 @@ class ViscousStabilization:
         """The Δλ of the increment about to be solved (before ``begin_step``): its
         pseudo-time with ``load_factor``, and the scale of the momentum's shift."""
         self.dlam = float(dlam)
-        if self.per_load_factor:
-            self.increment = self.dlam
+
+    @property
+    def increment(self):
+        """The pseudo-time of the step: 1, or its Δλ with ``load_factor``."""
+        return self.dlam if self.per_load_factor else 1.0
 
     def record_step(self, view):
         """At the accepted state, before its triads are re-based: ΔU of the step, for the

@@ -194,11 +194,9 @@ class BeamToBeamContact:
         once the ghosts of new pairs are imported); after a restart, also the point
         histories of ``_line_side``."""
         if self._line_side_pending and self.line is not None:
-            out = self._evaluate(view, self.pairs, 0.0, self.s.history_normal)
-            line = self._evaluate_line(view, self.pairs, 0.0, self.s.history_normal)
-            turn = self._line_side(self.pairs, out.result, line)
-            self.history.store(self._key(self.pairs[turn]), n=-out.result.normal_next[turn],
-                               xi=out.own[turn])
+            self._store_point_history(
+                self.pairs, self._evaluate(view, self.pairs, 0.0, self.s.history_normal),
+                self._evaluate_line(view, self.pairs, 0.0, self.s.history_normal))
         self._line_side_pending = False
         keys = self._key(self.pairs)
         need = self.pairs[~np.isin(keys, self.history.key)]
@@ -211,6 +209,19 @@ class BeamToBeamContact:
             need = self.pairs[~np.isin(keys, self.line_history.key)]
             if need.size:
                 self._store_line_history(need, self._evaluate_line(view, need, 0.0, False))
+
+    def _store_point_history(self, p, out, line):
+        """The point contacts' normals of the converged evaluation ``out`` of the pairs p
+        become their history (``_keeps_history``), those of ``_line_side`` turned to their
+        line contact's side (``line``: its evaluation, None without line contact; before
+        its own history is stored, which ``_line_side`` judges against)."""
+        res = out.result
+        kept = _keeps_history(res)
+        normal = res.normal_next.copy()
+        if line is not None:
+            turn = self._line_side(p, res, line)
+            normal[turn] = -normal[turn]
+        self.history.store(self._key(p[kept]), n=normal[kept], xi=out.own[kept])
 
     def _line_side(self, p, res, line):
         """Rows of the pairs p whose point contact is crossed (s = −1: the wires on the other
@@ -453,13 +464,7 @@ class BeamToBeamContact:
             self.evaluate(view, self._lam, False, every_candidate=True)
         res = self._last
         penetrating, _ = self._degenerate_penetration(res)  # against the previous history
-        kept = _keeps_history(res)
-        normal = res.normal_next.copy()
-        if self.line is not None:
-            turn = self._line_side(self._evaluated, res, self._line)
-            normal[turn] = -normal[turn]
-        self.history.store(self._key(self._evaluated[kept]), n=normal[kept],
-                           xi=self._evaluation.own[kept])
+        self._store_point_history(self._evaluated, self._evaluation, self._line)
         line_active = 0
         gaps = [res.gap[_weighted_points(res, self._wp)]]
         if self.line is not None:
