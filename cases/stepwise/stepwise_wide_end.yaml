@@ -43,9 +43,12 @@
 # contact blended at 30–40° (a point contact of near-parallel wires whose history normal said
 # they had passed through each other), to λ = 0.2587 (2026-12-23, docs/validation.md), where
 # that point contact stalled it; such a point now takes the side of its line contact
-# (docs/contact.md), and the stalled increment converges. To continue:
+# (docs/contact.md), and the stalled increment converges. With the history of a point handed
+# across a node and Gauss points judged only where the wires touch (docs/contact.md) it went
+# on to λ = 0.5004 (step 239, 2026-12-24, docs/validation.md), ≈ 2.4e-3 of λ per minute at
+# max_step 0.002 (0.001: half that; 0.005: slower, its larger steps failing). To continue:
 #   fdpetsc run cases/stepwise/stepwise_wide_end.yaml --np 2 --restart \
-#     --set solver.steps=1000 --set solver.max_step=0.001 --set solver.max_iterations=40 \
+#     --set solver.steps=1000 --set solver.max_step=0.002 --set solver.max_iterations=30 \
 #     --set "solver.stabilization={damping: 0.01, relax: final, pseudo_time: load_factor, momentum: 0.9}" \
 #     --set "contact.beam_to_beam.line_contact.shift_angles=[30, 40]"
 title: stepwise compression (PED, braiding angle 137.6°, held at its wide end)

@@ -11,7 +11,13 @@ projection, 1-D Newton on p(η) = −Δr · r2,η = 0, H_22 = r2,η · r2,η −
     Δr_i = r1(ξ_i) − r2(η_i),   d_i = |Δr_i|,   ḡ_i = s_i d_i − R1 − R2,
 
 with s_i = sign(n_i · n_prev,i) from the Gauss point's own history normal (taken at its
-history η; ``_kernels.signed_gap``). The potential is
+history η; ``_kernels.signed_gap``), where d_i ≤ R1 + R2 (s_i = +1 farther). Wires pass
+through each other only where they touch; a Gauss point away from the crossing of two wires
+at an angle α has an offset mostly along the surface, and a crossing that slides past it
+within one step turns its normal over while the wires stay on their sides (the full PED at
+λ = 0.260: ḡ = −147 µm at d = 117 µm for 20 steps, an attraction of the wires). With the
+history kept only where d ≤ R1 + R2 too (``term``), a slide turns no normal over unless
+the wires overlap by more than 1 − 1/√2 of R1 + R2. The potential is
 
     Π_l = Σ_i (l1 / 2) W_i  w_l(α_i)  (c / l1) Φ(ḡ_i)  =  Σ_i (c / 2) W_i w_l(α_i) Φ(ḡ_i),
 
@@ -189,8 +195,10 @@ def _gauss_point_state(xt1, l1, xt2, l2, xi, R1, R2, n_prev, use_prev, eta_hist,
     if status != STATUS_ACTIVE and seen_outside:
         status = STATUS_OUTSIDE
     r2, r2x, _ = evaluate(xt2, l2, eta)
-    g, n, s, has_normal = signed_gap(r1 - r2, R1, R2, n_prev, use_prev,
-                                     at_point(eta, eta_hist), dscale)
+    dr = r1 - r2
+    touching = _dot(dr, dr) <= (R1 + R2) ** 2
+    g, n, s, has_normal = signed_gap(dr, R1, R2, n_prev, use_prev,
+                                     at_point(eta, eta_hist) and touching, dscale)
     if status == STATUS_ACTIVE and not has_normal:
         status = STATUS_DEGENERATE
     if status == STATUS_ACTIVE and not owns(eta, closed2):

@@ -243,6 +243,24 @@ def earlier_gaps(earlier, later, l_e, radius, wire):
     return before, after
 
 
+def outside_holders(out, l_e, radius, wire):
+    """(rows, holders) of the ``ElementPairs`` out: the rows whose own projection converged
+    to a point outside their elements (OUTSIDE, with a normal) that another row holds
+    (``holders``) on the same two wires, within the same-contact tolerance on both. Such a
+    row owns the point once it moves across the node into its elements."""
+    res = out.result
+    outside = np.flatnonzero((res.status == STATUS_OUTSIDE) & np.any(res.normal != 0.0, axis=1))
+    held = np.flatnonzero(np.isin(res.status, _HELD))
+    if not (outside.size and held.size):
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    tol = np.zeros(res.status.size)
+    g = out.geometry[outside]
+    tol[outside] = _same_contact_tol(g[:, 0], g[:, 1], l_e, radius)
+    j = _same_point(_wire_pair_key(wire, out.geometry), res.point1, res.point2, tol,
+                    outside, held)
+    return outside[j >= 0], j[j >= 0]
+
+
 def evaluate_element_pairs(pairs, xt_of, l_e, radius, first, last, wire, *, n_prev=None,
                            has_prev=None, history_point=None, start=None, use_history=False,
                            law=LAW_LINEAR, params=None, min_angle=0.0):

@@ -110,9 +110,9 @@ class BeamToBeamContact:
         self.line_history = PairHistory({"n": ((n_gp, 3), 0.0), "has": ((n_gp,), False),
                                          "eta": ((n_gp,), np.nan)})
         self._line_start = np.zeros((0, n_gp))  # each candidate's η warm starts
-        # A restarted run turns its crossed points to their line contact's side at its first
-        # converged state, before the first step (``init_history``).
-        self._line_side_pending = False
+        # A restarted run stores its point histories again at its first converged state,
+        # before the first step (``init_history``), with the rules of ``_store_point_history``.
+        self._restored = False
         self._evaluation = None  # ``pairs.ElementPairs`` of the last evaluation
         self._line = None  # ``line.LineResult`` of the last evaluation (with line contact)
         self._wp = np.zeros(0)  # point-contact weight w_p of each row of the last evaluation
@@ -191,13 +191,14 @@ class BeamToBeamContact:
 
     def init_history(self, view):
         """History of candidates that have none, from the current converged state (called
-        once the ghosts of new pairs are imported); after a restart, also the point
-        histories of ``_line_side``."""
-        if self._line_side_pending and self.line is not None:
+        once the ghosts of new pairs are imported); after a restart, every point history again
+        (``_store_point_history``: a checkpoint of an older version may lack its rules)."""
+        if self._restored:
             self._store_point_history(
                 self.pairs, self._evaluate(view, self.pairs, 0.0, self.s.history_normal),
+                None if self.line is None else
                 self._evaluate_line(view, self.pairs, 0.0, self.s.history_normal))
-        self._line_side_pending = False
+        self._restored = False
         keys = self._key(self.pairs)
         need = self.pairs[~np.isin(keys, self.history.key)]
         if need.size:
@@ -214,13 +215,25 @@ class BeamToBeamContact:
         """The point contacts' normals of the converged evaluation ``out`` of the pairs p
         become their history (``_keeps_history``), those of ``_line_side`` turned to their
         line contact's side (``line``: its evaluation, None without line contact; before
-        its own history is stored, which ``_line_side`` judges against)."""
+        its own history is stored, which ``_line_side`` judges against).
+
+        A pair whose point lies just outside its elements, held by the neighbouring pair
+        across the node (``pairs.outside_holders``), takes the holder's history normal at
+        its own (ξ, η): it owns the point once the point moves across the node, and the
+        normal it kept from the last step it owned it may be stale. The full PED at
+        λ = 0.2598: the point of two wires sliding along each other lay at η = 1.001 of
+        one pair, ḡ = +2.7 µm held by the next; the pair's own history normal, from steps
+        before, gave ḡ = −62.7 µm there, so every Newton step that moved the point across
+        the node was cut to 1/8 by the gap limit and no increment converged."""
         res = out.result
         kept = _keeps_history(res)
         normal = res.normal_next.copy()
         if line is not None:
             turn = self._line_side(p, res, line)
             normal[turn] = -normal[turn]
+        rows, holders = contact_pairs.outside_holders(out, self.l_e, self.radius, self.wire)
+        normal[rows] = normal[holders]
+        kept[rows] = True
         self.history.store(self._key(p[kept]), n=normal[kept], xi=out.own[kept])
 
     def _line_side(self, p, res, line):
@@ -241,10 +254,13 @@ class BeamToBeamContact:
                 & ~crossed.any(axis=1))
 
     def _store_line_history(self, p, line):
-        """Each held Gauss point's normal and η become its history; the others lose theirs
-        (kept, a normal from an earlier visit would judge a point that came back later)."""
-        self.line_history.store(self._key(p), n=line.normal_next, has=line.held,
-                                eta=np.where(line.held, line.eta, np.nan))
+        """Each held Gauss point's normal and η become its history where d ≤ R1 + R2 (a
+        crossing is judged only there, ``_line_kernels``); the others lose theirs (kept, a
+        normal from an earlier visit would judge a point that came back later)."""
+        reach = (self.radius[p[:, 0]] + self.radius[p[:, 1]])[:, None]
+        has = line.held & (np.abs(line.gap + reach) <= reach)
+        self.line_history.store(self._key(p), n=line.normal_next, has=has,
+                                eta=np.where(has, line.eta, np.nan))
 
     def begin_step(self, view, lam):
         pairs, gap, self._xt_search = self._search(view, self.s.search_margin)
@@ -497,7 +513,12 @@ class BeamToBeamContact:
         (of ``_evaluated``), which carry no force: crossed, their normal n on the other side of
         their history normal (n · n_prev < 0, the centerlines passed through each other);
         penetrating, crossed or closer than R1 + R2 (ḡ < 0, also d_bb = 0). With line
-        contact an overlap is no penetration: the line carries it (only crossings count)."""
+        contact an overlap is no penetration: the line carries it (only crossings count),
+        and the Gauss points judge the crossing where they can (``_line_side``: a pair
+        whose Gauss points with a history are all uncrossed is not crossed). The normal of
+        wires closer to parallel than min_angle turns with every slide along each other,
+        and the full PED (λ = 0.337–0.35) had such a pair "crossed" against its history
+        while its Gauss points, 2 µm apart, were not."""
         degenerate = res.status == contact_pairs.STATUS_DEGENERATE
         has, n_prev, point = self._history(self._evaluated)
         own = self._evaluation.own
@@ -505,6 +526,7 @@ class BeamToBeamContact:
             far = (np.abs(own - point) > contact_pairs.HISTORY_REACH).any(axis=1)
         crossed = degenerate & has & ~far & (np.einsum("ij,ij->i", res.normal, n_prev) < 0.0)
         if self.line is not None:
+            crossed &= ~self._line_side(self._evaluated, res, self._line)
             return crossed, crossed
         return degenerate & ((res.gap < 0.0) | crossed), crossed
 
@@ -525,9 +547,13 @@ class BeamToBeamContact:
         n = self.stats.get("degenerate_penetrating", 0)
         if not n:
             return []
-        return [f"{n} degenerate contact pairs penetrate (closer than R1 + R2 with tangents "
-                f"closer to parallel than min_angle = {self.s.min_angle:g}°: skipped, no "
-                "contact force)"]
+        angle = f"tangents closer to parallel than min_angle = {self.s.min_angle:g}°"
+        if self.line is not None:
+            return [f"{n} degenerate contact pairs crossed (normal opposite to the history "
+                    f"normal, {angle}, and the Gauss points of their line contact crossed or "
+                    "without history)"]
+        return [f"{n} degenerate contact pairs penetrate (closer than R1 + R2 with {angle}: "
+                "skipped, no contact force)"]
 
     # pattern, ghosts, output -------------------------------------------------------------------
     def pattern(self):
@@ -605,7 +631,7 @@ class BeamToBeamContact:
 
         self.history.restore(state, "hist", mine)
         self.line_history.restore(state, "line", mine)
-        self._line_side_pending = True
+        self._restored = True
         pairs = owned(state["pairs"])
         self._set_candidates(pairs, np.full(pairs.shape[0], -np.inf))  # evaluated until a search
         self.pattern_pairs = owned(state["pattern_pairs"])

@@ -52,6 +52,18 @@ def crossing_beams(h, n_a=5, n_b=5, hold="all", load=None, displace_b=None, step
     return scene
 
 
+def term_at_start(tmp_path, scene):
+    """(problem, its beam-to-beam contact term, a view of U) at the scene's initial state,
+    the first step begun."""
+    from fdpetsc.driver import prepare
+
+    _, _, problem, _, _ = prepare(write_scene(tmp_path, scene))
+    U = problem.assembler.U
+    problem.begin_step(U, 1.0)
+    term = next(t for t in problem.terms if t.name == "beam-to-beam contact")
+    return problem, term, problem.assembler.view(U)
+
+
 def run(tmp_path, scene, code=0):
     path = write_scene(tmp_path, scene)
     assert run_inprocess("run", path) == code
@@ -152,6 +164,53 @@ def test_history_normal_prevents_crossing(tmp_path, history):
         assert act[0, 11] > act[0, 8]  # beam 1 is a (lower element ids): b stays above
     else:
         assert -last["fa.z"] == 0.0  # passed through: no contact force at all
+
+
+def test_a_point_across_a_node_takes_its_holders_history(tmp_path):
+    """b's node 2 µm past the crossing (b: 4 elements): pair (a, b1) holds the point at
+    η = 0.992, pair (a, b2) finds it just outside, at η = −1.008. Given a stale history
+    normal turned over, (a, b2) would see the wires crossed (ḡ = −d − 2R) as soon as the
+    point moved across the node; at the converged state it takes (a, b1)'s normal, and the
+    point moved 4 µm into b2 has the wires' gap h − 2R there."""
+    from fdpetsc.contact.pairs import STATUS_ACTIVE, STATUS_OUTSIDE, outside_holders
+
+    h = 2 * R - 0.002
+    scene = crossing_beams(h, n_a=5, n_b=4)
+    scene["beams"][1]["curve"].update(start=[0, -0.998, h], end=[0, 1.002, h])
+    problem, term, view = term_at_start(tmp_path, scene)
+
+    def evaluate(v):
+        term.evaluate(v, 1.0, False, every_candidate=True)
+        return term._evaluated, term._evaluation
+
+    pairs, out = evaluate(view)
+    rows, holders = outside_holders(out, term.l_e, term.radius, term.wire)
+    assert rows.size == 1 and holders.size == 1
+    o, held = rows[0], holders[0]
+    res = out.result
+    assert res.status[o] == STATUS_OUTSIDE and res.status[held] == STATUS_ACTIVE
+    assert pairs[o, 1] == pairs[held, 1] + 1 and pairs[o, 0] == pairs[held, 0]
+    assert out.own[o, 1] == pytest.approx(-1.008, abs=1e-9)
+    key = term._key(pairs[[o]])
+    n_held = res.normal[held]
+
+    def turn_stale():
+        term.history.store(key, n=-res.normal[[o]], xi=out.own[[o]])
+
+    moved = problem.assembler.view(problem.assembler.U)
+    b_y = np.unique(term.cl_dofs[term.wire == 1][:, [1, 7]])
+    moved.owned[b_y] -= 0.004  # the crossing 2 µm into b2: η = −0.992
+
+    turn_stale()
+    assert evaluate(moved)[1].result.gap[o] == pytest.approx(-h - 2 * R, rel=1e-9)
+    turn_stale()
+    evaluate(view)
+    term.accept_step(view)
+    _, hist = term.history.lookup(key)
+    assert hist["n"][0] == pytest.approx(n_held, abs=1e-12)
+    after = evaluate(moved)[1].result
+    assert after.status[o] == STATUS_ACTIVE
+    assert after.gap[o] == pytest.approx(h - 2 * R, rel=1e-9)
 
 
 def test_near_parallel_approach_stays_finite(tmp_path):

@@ -3,9 +3,16 @@ import numpy as np
 import pytest
 
 from tests.conftest import assert_same_monitors, read_run, run_cli, run_inprocess, write_scene
-from tests.contact.test_contact_term import EPS, R, crossing_beams, run
+from tests.contact.test_contact_term import EPS, R, crossing_beams, run, term_at_start
 
 LINE = {"shift_angles": [10, 20], "gauss_points": 6}
+
+
+def touching_at(angle_deg):
+    """Wires crossing at angle_deg 2 µm closer than touching, with line contact."""
+    scene = crossing_beams(2 * R - 0.002, n_a=6, n_b=6, angle_deg=angle_deg)
+    scene["contact"]["beam_to_beam"]["line_contact"] = dict(LINE)
+    return scene
 
 
 @pytest.mark.parametrize("n_b", [5, 4])  # 4: b's nodes between a's, points change elements
@@ -58,15 +65,9 @@ def test_a_crossed_point_contact_takes_the_side_of_its_line_contact(tmp_path):
     Gauss points' histories too (the wires did pass through each other), it stays. A restart
     turns such a point at its restored state."""
     from fdpetsc.contact.pairs import STATUS_ACTIVE
-    from fdpetsc.driver import prepare
 
-    scene = crossing_beams(2 * R - 0.002, n_a=6, n_b=6, angle_deg=15.0)
-    scene["contact"]["beam_to_beam"]["line_contact"] = dict(LINE)
-    _, _, problem, _, _ = prepare(write_scene(tmp_path, scene))
+    problem, term, view = term_at_start(tmp_path, touching_at(15.0))
     U = problem.assembler.U
-    problem.begin_step(U, 1.0)
-    term = next(t for t in problem.terms if t.name == "beam-to-beam contact")
-    view = problem.assembler.view(U)
 
     def evaluate():
         term.evaluate(view, 1.0, False, every_candidate=True)
@@ -105,3 +106,61 @@ def test_a_crossed_point_contact_takes_the_side_of_its_line_contact(tmp_path):
     term.restore(term.checkpoint())
     problem.begin_step(U, 1.0)
     assert (point_history_side() > 0).all()
+
+
+def test_a_gauss_point_is_judged_crossed_only_where_the_wires_touch(tmp_path):
+    """At 15° the Gauss points of a touching crossing lie at d = √(h² + (u sin α)²) from
+    b, u their distance from the crossing along a. A crossing sliding past one within a
+    step turns its normal over with the wires on their sides; only Gauss points within
+    d ≤ 2R (where wires can pass through each other) keep a history and are judged by it:
+    with every weighted point's history turned over, those are crossed (ḡ = −d − 2R) and
+    the others keep ḡ = d − 2R."""
+    _, term, view = term_at_start(tmp_path, touching_at(15.0))
+
+    def evaluate():
+        term.evaluate(view, 1.0, False, every_candidate=True)
+        return term._evaluated, term._line
+
+    pairs, line = evaluate()
+    d = line.gap + 2 * R  # uncrossed: ḡ = d − 2R
+    touching = line.weighted & (d <= 2 * R)
+    far = line.weighted & (d > 2 * R)
+    assert touching.sum() >= 2 and far.sum() >= 2
+    term.accept_step(view)
+    keys = term._key(pairs)
+    _, hist = term.line_history.lookup(keys)
+    assert (hist["has"] == (line.held & (d <= 2 * R))).all()
+
+    term.line_history.store(keys, n=-line.normal_next, has=line.held, eta=line.eta)
+    _, turned = evaluate()
+    assert turned.gap[touching] == pytest.approx(-d[touching] - 2 * R, rel=1e-9)
+    assert turned.gap[far] == pytest.approx(d[far] - 2 * R, rel=1e-9)
+
+
+def test_a_degenerate_pair_is_crossed_only_if_its_gauss_points_are(tmp_path):
+    """At 1° (below min_angle) the point contact of overlapping wires is degenerate and the
+    line contact carries them. Its point history normal turned over (the normal of near-
+    parallel wires turns with every slide) makes it crossed against its history, but the
+    Gauss points, judged by their own, are not: the state stands. Turned over with the
+    Gauss points' histories too, the wires did pass through each other, and the state is
+    rejected."""
+    from fdpetsc.contact.pairs import STATUS_DEGENERATE
+
+    _, term, view = term_at_start(tmp_path, touching_at(1.0))
+    term.evaluate(view, 1.0, False, every_candidate=True)
+    term.accept_step(view)
+    pairs, res, line = term._evaluated, term._last, term._line
+    rows = ((res.status == STATUS_DEGENERATE) & np.any(res.normal != 0.0, axis=1)
+            & line.weighted.any(axis=1))
+    assert rows.sum() >= 2
+    keys = term._key(pairs[rows])
+    _, h = term.history.lookup(keys)
+    term.history.store(keys, n=-h["n"], xi=h["xi"])
+    term.evaluate(view, 1.0, False, every_candidate=True)
+    assert term.inadmissible() == ""
+
+    _, lh = term.line_history.lookup(keys)
+    assert lh["has"].any()
+    term.line_history.store(keys, n=-lh["n"], has=lh["has"], eta=lh["eta"])
+    term.evaluate(view, 1.0, False, every_candidate=True)
+    assert term.inadmissible().startswith(f"{rows.sum()} degenerate contact pairs crossed")
