@@ -248,17 +248,21 @@ class BeamToBeamContact:
         point contacts take their present normal +n as history normal."""
         _, hist = self.line_history.lookup(self._key(p))
         judged = line.weighted & hist["has"]
-        reach = (self.radius[p[:, 0]] + self.radius[p[:, 1]])[:, None]
+        reach = self._touching_distance(p)
         crossed = judged & (line.gap <= -reach)
         return (_keeps_history(res) & (res.sign < 0.0) & judged.any(axis=1)
                 & ~crossed.any(axis=1))
+
+    def _touching_distance(self, p):
+        """(m, 1) R1 + R2 of the pairs p, against their Gauss points' gaps (m, n)."""
+        return (self.radius[p[:, 0]] + self.radius[p[:, 1]])[:, None]
 
     def _store_line_history(self, p, line):
         """Each held Gauss point's normal and η become its history where d ≤ R1 + R2 (a
         crossing is judged only there, ``_line_kernels``); the others lose theirs (kept, a
         normal from an earlier visit would judge a point that came back later)."""
-        reach = (self.radius[p[:, 0]] + self.radius[p[:, 1]])[:, None]
-        has = line.held & (np.abs(line.gap + reach) <= reach)
+        reach = self._touching_distance(p)
+        has = line.held & (np.abs(line.gap + reach) <= reach)  # d = |ḡ + R1 + R2|
         self.line_history.store(self._key(p), n=line.normal_next, has=has,
                                 eta=np.where(has, line.eta, np.nan))
 

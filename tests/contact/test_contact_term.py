@@ -64,6 +64,13 @@ def term_at_start(tmp_path, scene):
     return problem, term, problem.assembler.view(U)
 
 
+def evaluate_all(term, view):
+    """Every candidate pair of ``term`` evaluated at ``view`` (λ = 1): (pairs, their
+    ``ElementPairs``, their ``LineResult``, None without line contact)."""
+    term.evaluate(view, 1.0, False, every_candidate=True)
+    return term._evaluated, term._evaluation, term._line
+
+
 def run(tmp_path, scene, code=0):
     path = write_scene(tmp_path, scene)
     assert run_inprocess("run", path) == code
@@ -179,11 +186,7 @@ def test_a_point_across_a_node_takes_its_holders_history(tmp_path):
     scene["beams"][1]["curve"].update(start=[0, -0.998, h], end=[0, 1.002, h])
     problem, term, view = term_at_start(tmp_path, scene)
 
-    def evaluate(v):
-        term.evaluate(v, 1.0, False, every_candidate=True)
-        return term._evaluated, term._evaluation
-
-    pairs, out = evaluate(view)
+    pairs, out, _ = evaluate_all(term, view)
     rows, holders = outside_holders(out, term.l_e, term.radius, term.wire)
     assert rows.size == 1 and holders.size == 1
     o, held = rows[0], holders[0]
@@ -202,13 +205,13 @@ def test_a_point_across_a_node_takes_its_holders_history(tmp_path):
     moved.owned[b_y] -= 0.004  # the crossing 2 µm into b2: η = −0.992
 
     turn_stale()
-    assert evaluate(moved)[1].result.gap[o] == pytest.approx(-h - 2 * R, rel=1e-9)
+    assert evaluate_all(term, moved)[1].result.gap[o] == pytest.approx(-h - 2 * R, rel=1e-9)
     turn_stale()
-    evaluate(view)
+    evaluate_all(term, view)
     term.accept_step(view)
     _, hist = term.history.lookup(key)
     assert hist["n"][0] == pytest.approx(n_held, abs=1e-12)
-    after = evaluate(moved)[1].result
+    after = evaluate_all(term, moved)[1].result
     assert after.status[o] == STATUS_ACTIVE
     assert after.gap[o] == pytest.approx(h - 2 * R, rel=1e-9)
 

@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 
 from tests.conftest import assert_same_monitors, read_run, run_cli, run_inprocess, write_scene
-from tests.contact.test_contact_term import EPS, R, crossing_beams, run, term_at_start
+from tests.contact.test_contact_term import (EPS, R, crossing_beams, evaluate_all, run,
+                                             term_at_start)
 
 LINE = {"shift_angles": [10, 20], "gauss_points": 6}
 
@@ -70,8 +71,8 @@ def test_a_crossed_point_contact_takes_the_side_of_its_line_contact(tmp_path):
     U = problem.assembler.U
 
     def evaluate():
-        term.evaluate(view, 1.0, False, every_candidate=True)
-        return term._evaluated, term._last, term._line
+        pairs, out, line = evaluate_all(term, view)
+        return pairs, out.result, line
 
     pairs, res, line = evaluate()
     rows = (res.status == STATUS_ACTIVE) & line.weighted.any(axis=1)
@@ -117,11 +118,7 @@ def test_a_gauss_point_is_judged_crossed_only_where_the_wires_touch(tmp_path):
     the others keep ḡ = d − 2R."""
     _, term, view = term_at_start(tmp_path, touching_at(15.0))
 
-    def evaluate():
-        term.evaluate(view, 1.0, False, every_candidate=True)
-        return term._evaluated, term._line
-
-    pairs, line = evaluate()
+    pairs, _, line = evaluate_all(term, view)
     d = line.gap + 2 * R  # uncrossed: ḡ = d − 2R
     touching = line.weighted & (d <= 2 * R)
     far = line.weighted & (d > 2 * R)
@@ -132,7 +129,7 @@ def test_a_gauss_point_is_judged_crossed_only_where_the_wires_touch(tmp_path):
     assert (hist["has"] == (line.held & (d <= 2 * R))).all()
 
     term.line_history.store(keys, n=-line.normal_next, has=line.held, eta=line.eta)
-    _, turned = evaluate()
+    turned = evaluate_all(term, view)[2]
     assert turned.gap[touching] == pytest.approx(-d[touching] - 2 * R, rel=1e-9)
     assert turned.gap[far] == pytest.approx(d[far] - 2 * R, rel=1e-9)
 
@@ -147,20 +144,20 @@ def test_a_degenerate_pair_is_crossed_only_if_its_gauss_points_are(tmp_path):
     from fdpetsc.contact.pairs import STATUS_DEGENERATE
 
     _, term, view = term_at_start(tmp_path, touching_at(1.0))
-    term.evaluate(view, 1.0, False, every_candidate=True)
+    pairs, out, line = evaluate_all(term, view)
     term.accept_step(view)
-    pairs, res, line = term._evaluated, term._last, term._line
+    res = out.result
     rows = ((res.status == STATUS_DEGENERATE) & np.any(res.normal != 0.0, axis=1)
             & line.weighted.any(axis=1))
     assert rows.sum() >= 2
     keys = term._key(pairs[rows])
     _, h = term.history.lookup(keys)
     term.history.store(keys, n=-h["n"], xi=h["xi"])
-    term.evaluate(view, 1.0, False, every_candidate=True)
+    evaluate_all(term, view)
     assert term.inadmissible() == ""
 
     _, lh = term.line_history.lookup(keys)
     assert lh["has"].any()
     term.line_history.store(keys, n=-lh["n"], has=lh["has"], eta=lh["eta"])
-    term.evaluate(view, 1.0, False, every_candidate=True)
+    evaluate_all(term, view)
     assert term.inadmissible().startswith(f"{rows.sum()} degenerate contact pairs crossed")
