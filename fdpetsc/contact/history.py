@@ -48,6 +48,15 @@ class PairHistory:
                 self.values[name] = np.concatenate(
                     [self.values[name], rows[name][~known]])[order]
 
+    def retain(self, keys):
+        """Keep only the rows of ``keys``: the others' pairs left the candidates (their wires
+        came apart farther than the search margin), and a history kept while a pair is away
+        is stale when it comes back, its wires having moved around each other meanwhile."""
+        keep = np.isin(self.key, keys)
+        self.key = self.key[keep]
+        for name in self.fields:
+            self.values[name] = self.values[name][keep]
+
     def state(self, prefix):
         """{prefix_key: keys, prefix_<field>: rows} for a checkpoint."""
         return {f"{prefix}_key": self.key,

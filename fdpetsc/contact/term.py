@@ -257,12 +257,19 @@ class BeamToBeamContact:
         """(m, 1) R1 + R2 of the pairs p, against their Gauss points' gaps (m, n)."""
         return (self.radius[p[:, 0]] + self.radius[p[:, 1]])[:, None]
 
+    def _touching(self, p, gap):
+        """Where the wires of the pairs p touch, d = |ḡ + R1 + R2| ≤ R1 + R2 (crossed or
+        not), from their gaps ḡ: per pair (m,) or per Gauss point (m, n)."""
+        reach = self._touching_distance(p)
+        if gap.ndim == 1:
+            reach = reach[:, 0]
+        return np.abs(gap + reach) <= reach
+
     def _store_line_history(self, p, line):
         """Each held Gauss point's normal and η become its history where d ≤ R1 + R2 (a
         crossing is judged only there, ``_line_kernels``); the others lose theirs (kept, a
         normal from an earlier visit would judge a point that came back later)."""
-        reach = self._touching_distance(p)
-        has = line.held & (np.abs(line.gap + reach) <= reach)  # d = |ḡ + R1 + R2|
+        has = line.held & self._touching(p, line.gap)
         self.line_history.store(self._key(p), n=line.normal_next, has=has,
                                 eta=np.where(has, line.eta, np.nan))
 
@@ -270,6 +277,14 @@ class BeamToBeamContact:
         pairs, gap, self._xt_search = self._search(view, self.s.search_margin)
         near = pairs[gap <= self.pattern_reach]
         self._set_candidates(pairs, gap - self.g_act)
+        # A pair back among the candidates starts from its present normal (``init_history``),
+        # not from the one it left with: the full PED at λ = 0.478 found pair
+        # (5756, 8147) again after steps away, with a normal it had kept from then turned
+        # over, ḡ = −0.119 mm at d = 88 µm, and its penalty pulled the wires together with
+        # up to 487 N over the next 30 steps.
+        keys = self._key(self.pairs)
+        self.history.retain(keys)
+        self.line_history.retain(keys)
         if not np.isin(self._key(near), self._key(self.pattern_pairs)).all():
             self.pattern_pairs = near  # re-created anyway: leave out pairs no longer near
             self.changed = True
@@ -519,10 +534,12 @@ class BeamToBeamContact:
         penetrating, crossed or closer than R1 + R2 (ḡ < 0, also d_bb = 0). With line
         contact an overlap is no penetration: the line carries it (only crossings count),
         and the Gauss points judge the crossing where they can (``_line_side``: a pair
-        whose Gauss points with a history are all uncrossed is not crossed). The normal of
-        wires closer to parallel than min_angle turns with every slide along each other,
-        and the full PED (λ = 0.337–0.35) had such a pair "crossed" against its history
-        while its Gauss points, 2 µm apart, were not."""
+        whose Gauss points with a history are all uncrossed is not crossed), and like theirs
+        a crossing is judged only where the wires touch (d ≤ R1 + R2). The normal of
+        wires closer to parallel than min_angle turns with every slide along each other:
+        the full PED (λ = 0.337–0.35) had such a pair "crossed" against its history while
+        its Gauss points, 2 µm apart, were not, and (λ = 0.53–0.55) pairs whose wires lay
+        apart, their Gauss points without history."""
         degenerate = res.status == contact_pairs.STATUS_DEGENERATE
         has, n_prev, point = self._history(self._evaluated)
         own = self._evaluation.own
@@ -530,7 +547,8 @@ class BeamToBeamContact:
             far = (np.abs(own - point) > contact_pairs.HISTORY_REACH).any(axis=1)
         crossed = degenerate & has & ~far & (np.einsum("ij,ij->i", res.normal, n_prev) < 0.0)
         if self.line is not None:
-            crossed &= ~self._line_side(self._evaluated, res, self._line)
+            p = self._evaluated
+            crossed &= self._touching(p, res.gap) & ~self._line_side(p, res, self._line)
             return crossed, crossed
         return degenerate & ((res.gap < 0.0) | crossed), crossed
 
@@ -554,8 +572,8 @@ class BeamToBeamContact:
         angle = f"tangents closer to parallel than min_angle = {self.s.min_angle:g}°"
         if self.line is not None:
             return [f"{n} degenerate contact pairs crossed (normal opposite to the history "
-                    f"normal, {angle}, and the Gauss points of their line contact crossed or "
-                    "without history)"]
+                    f"normal, {angle}, the wires touching, and the Gauss points of their line "
+                    "contact crossed or without history)"]
         return [f"{n} degenerate contact pairs penetrate (closer than R1 + R2 with {angle}: "
                 "skipped, no contact force)"]
 

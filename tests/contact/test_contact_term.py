@@ -216,6 +216,40 @@ def test_a_point_across_a_node_takes_its_holders_history(tmp_path):
     assert after.gap[o] == pytest.approx(h - 2 * R, rel=1e-9)
 
 
+def test_a_pair_back_among_the_candidates_starts_from_its_present_normal(tmp_path):
+    """b (at h above a) is moved away beyond the search margin, one step begun there, and
+    brought back below a (at −h): the wires went around each other while apart, which the
+    history normal of their crossing, kept from the start, would judge crossed
+    (ḡ = −h − 2R); the pair left the candidates, so its history went with it and the
+    pair comes back with ḡ = h − 2R."""
+    h = 2 * R + 0.01
+    problem, term, view = term_at_start(tmp_path, crossing_beams(h))
+    pairs, out, _ = evaluate_all(term, view)
+    crossing = int(np.argmin(out.result.gap))
+    key = term._key(pairs[[crossing]])
+    assert term.history.lookup(key)[0][0]
+
+    b_z = np.unique(term.cl_dofs[term.wire == 1][:, [2, 8]])
+
+    def b_at(dz):
+        moved = problem.assembler.view(problem.assembler.U)
+        moved.owned[b_z] += dz
+        return moved
+
+    below = b_at(-2 * h)
+    term.begin_step(below, 1.0)  # still a candidate: its history stays and judges
+    assert evaluate_all(term, below)[1].result.gap[crossing] == pytest.approx(-h - 2 * R)
+
+    term.begin_step(b_at(1.0), 1.0)
+    assert not np.isin(key, term._key(term.pairs)).any()
+    assert not term.history.lookup(key)[0][0]
+    term.begin_step(below, 1.0)
+    term.init_history(below)
+    pairs, out, _ = evaluate_all(term, below)
+    back = term._rows(pairs[[crossing]])[0]
+    assert out.result.gap[back] == pytest.approx(h - 2 * R)
+
+
 def test_near_parallel_approach_stays_finite(tmp_path):
     scene = crossing_beams(2 * R + 0.02, hold="ends", displace_b=-0.03, angle_deg=0.05, steps=3)
     rows, info = run(tmp_path, scene)

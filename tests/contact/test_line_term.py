@@ -161,3 +161,31 @@ def test_a_degenerate_pair_is_crossed_only_if_its_gauss_points_are(tmp_path):
     term.line_history.store(keys, n=-lh["n"], has=lh["has"], eta=lh["eta"])
     evaluate_all(term, view)
     assert term.inadmissible().startswith(f"{rows.sum()} degenerate contact pairs crossed")
+
+
+def test_a_degenerate_pair_apart_is_not_crossed(tmp_path):
+    """At 1°, 0.01 mm apart: the degenerate pairs' wires do not touch, so their Gauss
+    points keep no history. With the point history normals turned over (as a slide along
+    near-parallel wires turns them), the pairs are not crossed either: a crossing is judged
+    only where the wires touch, for point and Gauss points alike."""
+    from fdpetsc.contact.pairs import STATUS_DEGENERATE
+
+    scene = crossing_beams(2 * R + 0.01, n_a=6, n_b=6, angle_deg=1.0)
+    scene["contact"]["beam_to_beam"]["line_contact"] = dict(LINE)
+    _, term, view = term_at_start(tmp_path, scene)
+    pairs, out, _ = evaluate_all(term, view)
+    term.accept_step(view)
+    res = out.result
+    rows = (res.status == STATUS_DEGENERATE) & np.any(res.normal != 0.0, axis=1)
+    assert rows.sum() >= 2
+    assert (res.gap[rows] > 0.0).all()
+    keys = term._key(pairs[rows])
+    assert not term.line_history.lookup(keys)[1]["has"].any()
+    has, h = term.history.lookup(keys)
+    assert has.all()
+    term.history.store(keys, n=-h["n"], xi=h["xi"])
+    turned = evaluate_all(term, view)[1].result
+    assert (turned.gap[rows] < -2 * R).all()  # ḡ = −d − 2R against the turned normals
+    assert term.inadmissible() == ""
+    term.accept_step(view)
+    assert term.stats["degenerate_penetrating"] == 0
