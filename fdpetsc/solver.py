@@ -364,7 +364,12 @@ class LoadStepper:
         it and halve the step once more; with twice the limits that step cycled again."""
         self.gap_violation = None
         for k in range(EXACT_GAP_HALVINGS):
-            self._trial.waxpy(scale, Y, X)
+            # X + (s Y) rounded as SNES's basic line search forms the iterate from the scaled
+            # step (waxpy could fuse it into one rounding): the trial is then bitwise the
+            # iterate, whose contact evaluation it serves (docs/solver.md "Exact gaps").
+            Y.copy(self._trial)
+            self._trial.scale(scale)
+            self._trial.axpy(1.0, X)
             if not self.problem.exceeds_gap_limits(X, self._trial, self._lam_target,
                                                    self.s.max_gap_change,
                                                    self.s.max_range_entry):

@@ -248,3 +248,32 @@ def test_limit_counts_the_candidates_an_iterate_skipped(tmp_path):
     dX.setArray(arr)
     change = largest_change(problem, asm.U, dX, 1.0, 0.01)
     assert change == pytest.approx(0.3 / np.sqrt(2.0), rel=1e-12)
+
+
+@pytest.mark.parametrize("line", [False, True], ids=["point", "line"])
+def test_the_trial_state_evaluation_serves_the_next_iterate(tmp_path, monkeypatch, line):
+    """With the basic line search the trial state of a Newton step's exact gap limits is the
+    next iterate: beam-to-beam contact evaluates it once (``_contact_at``). The run takes
+    the same iterates, bitwise, as one that evaluates it again. With line contact (at 60°
+    crossings its Gauss points are not projected: no warm start, NaN) as well."""
+    from fdpetsc.contact.term import BeamToBeamContact
+
+    def run(name):
+        out = tmp_path / name
+        s = scene(out, max_iterations=60, max_gap_change=0.002)
+        if line:
+            s["contact"]["beam_to_beam"]["line_contact"] = {"shift_angles": [10, 20]}
+        assert run_inprocess("run", write_scene(tmp_path, s, f"{name}.yaml")) == 0
+        return read_run(out), read_monitors(out)
+
+    kept, kept_rows = run("kept")
+    contact_at = BeamToBeamContact._contact_at
+    monkeypatch.setattr(BeamToBeamContact, "_contact_at",
+                        lambda self, view, p, lam, keep=False: contact_at(self, view, p, lam))
+    again, again_rows = run("again")
+    assert again["contact"]["trial_reuses"] == 0
+    assert kept["contact"]["trial_reuses"] >= kept["newton_iterations"] // 2
+    assert kept["newton_iterations"] == again["newton_iterations"]
+    for a, b in zip(kept_rows, again_rows):
+        assert {k: v for k, v in a.items() if k != "wall_s"} == \
+            {k: v for k, v in b.items() if k != "wall_s"}

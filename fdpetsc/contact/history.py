@@ -11,6 +11,7 @@ class PairHistory:
 
     def __init__(self, fields):
         self.fields = dict(fields)
+        self.version = 0  # counts the changes: an evaluation kept for reuse names the one it read
         self.key = np.zeros(0, dtype=np.int64)
         self.values = {name: np.full((0, *shape), fill)
                        for name, (shape, fill) in self.fields.items()}
@@ -34,6 +35,7 @@ class PairHistory:
     def store(self, keys, **rows):
         """Set the rows of ``keys`` (unique), adding the keys that are new."""
         keys = np.asarray(keys, dtype=np.int64)
+        self.version += 1
         pos = np.searchsorted(self.key, keys)
         known = np.zeros(keys.size, bool)
         if self.key.size:
@@ -53,6 +55,7 @@ class PairHistory:
         came apart farther than the search margin), and a history kept while a pair is away
         is stale when it comes back, its wires having moved around each other meanwhile."""
         keep = np.isin(self.key, keys)
+        self.version += 1
         self.key = self.key[keep]
         for name in self.fields:
             self.values[name] = self.values[name][keep]
@@ -73,6 +76,7 @@ class PairHistory:
                for name, (shape, _) in self.fields.items()):
             return
         mine = np.flatnonzero(keep(key))
+        self.version += 1
         mine = mine[np.argsort(key[mine])]
         self.key = key[mine]
         for name, (shape, _) in self.fields.items():

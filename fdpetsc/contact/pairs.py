@@ -162,6 +162,16 @@ def evaluate_pairs(xt1, l1, xt2, l2, R1, R2, eps=None, *, n_prev=None, has_prev=
         status=status, iterations=scal[:, 7].astype(np.int64), near=near)
 
 
+def take_rows(result, rows):
+    """The rows ``rows`` (ascending) of a ``PairResult`` or ``line.LineResult``, its
+    ``active`` rows (which alone carry ``residual`` and ``tangent``) among them renumbered."""
+    on = np.isin(result.active, rows)
+    per_active = {"active": np.searchsorted(rows, result.active[on]),
+                  "residual": result.residual[on], "tangent": result.tangent[on]}
+    return result._replace(**per_active, **{name: getattr(result, name)[rows]
+                                            for name in result._fields if name not in per_active})
+
+
 class ElementPairs(NamedTuple):
     """``evaluate_element_pairs``: the PairResult of the rows, the elements each row's point
     lies on, and the CPP parameters on the row's own elements (its history start)."""

@@ -118,11 +118,15 @@ class BeamToBeamContact:
         self._wp = np.zeros(0)  # point-contact weight w_p of each row of the last evaluation
         self.stats = {"candidate_pairs": 0, "active_pairs": 0, "degenerate_pairs": 0,
                       "not_converged_pairs": 0, "min_gap": None, "searches": 0, "re_solves": 0,
+                      "trial_reuses": 0,
                       "pattern_pairs": 0, "pattern_growths": 0, "active_pairs_per_step": [],
                       "degenerate_penetrating": 0, "degenerate_penetrating_steps": 0,
                       "line_active_points": 0,
                       "line_contact_since_step": None if lc is None else 0}
         self._growths = 0  # in-step pattern growths on this rank since the last step
+        # (inputs, results) of the last trial state's evaluation (``gaps_at``), for the next
+        # iterate's (``_contact_at``)
+        self._trial = None
 
     @property
     def _last(self):
@@ -394,11 +398,51 @@ class BeamToBeamContact:
         keep[far[~moved]] = False
         return self.pairs[keep]
 
+    def _inputs(self, view, p, lam):
+        """What an evaluation of the pairs p at ``view`` reads besides the constant settings:
+        λ, the state, the pairs, their warm starts and the histories."""
+        rows = self._rows(p)
+        return (lam, view.owned, view.ghost_values, self._key(p), self._start[rows],
+                self._line_start[rows], self.history.version, self.line_history.version)
+
+    def _serves(self, trial, view, p, lam):
+        """Whether the kept ``trial`` (its inputs, pairs, …) holds the pairs p and was
+        evaluated from what its pairs would read now (bitwise; NaN, no warm start, equals
+        NaN)."""
+        inputs, pairs = trial[:2]
+        return (np.isin(self._key(p), self._key(pairs)).all()
+                and all(np.array_equal(a, b, equal_nan=True)
+                        for a, b in zip(inputs, self._inputs(view, pairs, lam))))
+
+    def _contact_at(self, view, p, lam, keep=False):
+        """(pairs, point ``ElementPairs``, ``LineResult`` or None) of the pairs p at ``view``,
+        the warm starts advanced. With the basic line search the trial state of a Newton
+        step's limits (``gaps_at``, ``keep``) is the next iterate: that evaluation, one of
+        two per iteration, is kept and serves the next one from the same inputs
+        (``_inputs``, bitwise) if its pairs include p. Its pairs are then the ones
+        evaluated: the others can have no force (``_within_reach``)."""
+        trial, self._trial = self._trial, None
+        if trial is not None and self._serves(trial, view, p, lam):
+            p, out, line, start, line_start = trial[1:]
+            self._start[self._rows(p)], self._line_start[self._rows(p)] = start, line_start
+            self.stats["trial_reuses"] = self.stats.get("trial_reuses", 0) + 1
+        else:
+            inputs = self._inputs(view, p, lam) if keep else None
+            out = self._evaluate(view, p, lam, self.s.history_normal)
+            line = (None if self.line is None else
+                    self._evaluate_line(view, p, lam, self.s.history_normal))
+            if keep:
+                rows = self._rows(p)
+                trial = (inputs, p, out, line, self._start[rows], self._line_start[rows])
+        if keep:
+            self._trial = trial
+        return p, out, line
+
     def evaluate(self, view, lam, want_K, every_candidate=False):
         """Blocks of the active pairs among the candidates within reach (among all
         candidates with ``every_candidate``)."""
         pairs = self.pairs if every_candidate else self._within_reach(view)
-        out = self._evaluate(view, pairs, lam, self.s.history_normal)
+        pairs, out, line = self._contact_at(view, pairs, lam)
         res = out.result
         self._evaluation, self._evaluated, self._lam = out, pairs, lam
         self._wp = self._point_weights(view, out)
@@ -412,7 +456,7 @@ class BeamToBeamContact:
         w = w[on]
         blocks = [self._blocks(act, w[:, None] * res.residual[on],
                                w[:, None, None] * res.tangent[on], want_K)]
-        self._line = self._evaluate_line(view, pairs, lam, self.s.history_normal)
+        self._line = line
         act = pairs[self._line.active]
         self._growths += self._extend_pattern(act)
         return blocks + [self._blocks(act, self._line.residual, self._line.tangent, want_K)]
@@ -462,19 +506,23 @@ class BeamToBeamContact:
         +inf: no point). The warm starts stay those of the last evaluation: ``view`` is a
         trial state, not the next iterate. A point counts where it carries point contact
         at ``view`` (w_p > 0); with line contact the Gauss points follow
-        (``_line_gaps``)."""
+        (``_line_gaps``). The trial is evaluated for the pairs within reach there too, and
+        kept for the next iterate (``_contact_at``)."""
         if self._evaluation is None:
             return np.zeros((0, 2), dtype=np.int64), np.zeros(0), np.zeros(0)
         start, line_start = self._start.copy(), self._line_start.copy()
-        trial = self._evaluate(view, self._evaluated, self._lam, self.s.history_normal)
+        pairs = np.unique(np.concatenate([self._evaluated, self._within_reach(view)]), axis=0)
+        rows = np.searchsorted(self._key(pairs), self._key(self._evaluated))  # sorted by key
+        _, full, line = self._contact_at(view, pairs, self._lam, keep=True)
+        trial = contact_pairs.ElementPairs(contact_pairs.take_rows(full.result, rows),
+                                           full.geometry[rows], full.own[rows])
         before, after = contact_pairs.earlier_gaps(self._evaluation, trial, self.l_e,
                                                    self.radius, self.wire)
         after = np.where(self._point_weights(view, trial) > 0.0, after, np.inf)
         out = (self._evaluated, before, after)
         if self.line is not None:
-            line = self._evaluate_line(view, self._evaluated, self._lam,
-                                       self.s.history_normal)
-            out = tuple(np.concatenate([a, b]) for a, b in zip(out, self._line_gaps(line)))
+            out = tuple(np.concatenate([a, b]) for a, b in
+                        zip(out, self._line_gaps(contact_pairs.take_rows(line, rows))))
         self._start, self._line_start = start, line_start
         return out
 
