@@ -67,8 +67,8 @@ def gap_limit_margins(before, after, g_act, max_change, max_entry):
     before, after = np.asarray(before), np.asarray(after)
     change = np.inf if max_change is None else max_change
     outside = (1.0 - max_entry) * g_act if max_entry is not None else g_act - change
-    floor = np.where(before <= g_act, before - change, outside)
-    with np.errstate(invalid="ignore"):  # inf − inf: no point after, no limit
+    with np.errstate(invalid="ignore"):  # inf − inf: no point before (or after), no limit
+        floor = np.where(before <= g_act, before - change, outside)
         margin = after - floor
     return np.where(np.isinf(after), np.inf, margin)
 

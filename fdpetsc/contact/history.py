@@ -54,11 +54,17 @@ class PairHistory:
         """Keep only the rows of ``keys``: the others' pairs left the candidates (their wires
         came apart farther than the search margin), and a history kept while a pair is away
         is stale when it comes back, its wires having moved around each other meanwhile."""
-        keep = np.isin(self.key, keys)
+        self._keep(np.isin(self.key, keys))
+
+    def discard(self, keys):
+        """Remove the rows of ``keys`` (those without a row are ignored)."""
+        self._keep(~np.isin(self.key, keys))
+
+    def _keep(self, mask):
         self.version += 1
-        self.key = self.key[keep]
+        self.key = self.key[mask]
         for name in self.fields:
-            self.values[name] = self.values[name][keep]
+            self.values[name] = self.values[name][mask]
 
     def state(self, prefix):
         """{prefix_key: keys, prefix_<field>: rows} for a checkpoint."""

@@ -118,7 +118,7 @@ class BeamToBeamContact:
         self._wp = np.zeros(0)  # point-contact weight w_p of each row of the last evaluation
         self.stats = {"candidate_pairs": 0, "active_pairs": 0, "degenerate_pairs": 0,
                       "not_converged_pairs": 0, "min_gap": None, "searches": 0, "re_solves": 0,
-                      "trial_reuses": 0,
+                      "trial_reuses": 0, "crossed_apart": 0,
                       "pattern_pairs": 0, "pattern_growths": 0, "active_pairs_per_step": [],
                       "degenerate_penetrating": 0, "degenerate_penetrating_steps": 0,
                       "line_active_points": 0,
@@ -127,6 +127,7 @@ class BeamToBeamContact:
         # (inputs, results) of the last trial state's evaluation (``gaps_at``), for the next
         # iterate's (``_contact_at``)
         self._trial = None
+        self._crossed_apart = 0  # point contacts crossed with the wires apart, last history store
 
     @property
     def _last(self):
@@ -228,17 +229,32 @@ class BeamToBeamContact:
         λ = 0.2598: the point of two wires sliding along each other lay at η = 1.001 of
         one pair, ḡ = +2.7 µm held by the next; the pair's own history normal, from steps
         before, gave ḡ = −62.7 µm there, so every Newton step that moved the point across
-        the node was cut to 1/8 by the gap limit and no increment converged."""
+        the node was cut to 1/8 by the gap limit and no increment converged.
+
+        A pair whose point lies outside its elements and that no neighbour hands one loses
+        its history: it holds no contact, and the normal it kept would be stale when the
+        point comes back (the full PED at λ = 0.754: pair (2752, 8730) had not held the
+        point since before step 340, got it back at step 366 with ḡ = −65.8 µm at
+        d = 35.8 µm, and from λ = 0.789 the Newton steps failed against its force). A point
+        contact judged crossed with its wires apart (d > R1 + R2) takes its present normal
+        (counted, a warning on the step): it is such a stale normal, or wires that passed
+        wholly through each other within a step, which nothing can push back."""
         res = out.result
         kept = _keeps_history(res)
         normal = res.normal_next.copy()
-        if line is not None:
-            turn = self._line_side(p, res, line)
-            normal[turn] = -normal[turn]
+        # Crossed with the wires apart: as for the Gauss points, only touching wires can have
+        # passed through each other; at a converged state such a normal is a stale one
+        # (below), and kept it would pull the wires together.
+        apart = kept & (res.sign < 0.0) & ~self._touching(p, res.gap)
+        turn = apart | (False if line is None else self._line_side(p, res, line))
+        normal[turn] = -normal[turn]
+        self._crossed_apart = int(apart.sum())
         rows, holders = contact_pairs.outside_holders(out, self.l_e, self.radius, self.wire)
         normal[rows] = normal[holders]
         kept[rows] = True
+        lost = (res.status == contact_pairs.STATUS_OUTSIDE) & ~kept
         self.history.store(self._key(p[kept]), n=normal[kept], xi=out.own[kept])
+        self.history.discard(self._key(p[lost]))
 
     def _line_side(self, p, res, line):
         """Rows of the pairs p whose point contact is crossed (s = −1: the wires on the other
@@ -558,12 +574,13 @@ class BeamToBeamContact:
                            int(np.sum(res.status == contact_pairs.STATUS_DEGENERATE)),
                            int(np.sum(res.status == contact_pairs.STATUS_NOT_CONVERGED)),
                            self.pattern_pairs.shape[0], self._growths, int(penetrating.sum()),
-                           line_active])
+                           line_active, self._crossed_apart])
         counts = self.mpi.allreduce(counts)
         self._growths = 0
         self.stats["pattern_pairs"] = int(counts[4])
         self.stats["pattern_growths"] += int(counts[5])
         self.stats["line_active_points"] = int(counts[7])
+        self.stats["crossed_apart"] = int(counts[8])
         gaps = np.concatenate(gaps)
         g = global_min(self.mpi, float(gaps.min()) if gaps.size else np.inf)
         self.stats.update(candidate_pairs=int(counts[0]), active_pairs=int(counts[1]),
@@ -614,16 +631,23 @@ class BeamToBeamContact:
 
     def step_warnings(self):
         """Warnings on the converged step for the log (rank 0 prints them)."""
+        warnings = []
+        apart = self.stats.get("crossed_apart", 0)
+        if apart:
+            warnings.append(f"{apart} point contacts judged crossed with their wires apart "
+                            "(d > R1 + R2, a stale history normal or wires passed wholly "
+                            "through each other) take their present normal as history normal")
         n = self.stats.get("degenerate_penetrating", 0)
         if not n:
-            return []
+            return warnings
         angle = f"tangents closer to parallel than min_angle = {self.s.min_angle:g}°"
         if self.line is not None:
-            return [f"{n} degenerate contact pairs crossed (normal opposite to the history "
-                    f"normal, {angle}, the wires touching, and the Gauss points of their line "
-                    "contact crossed or without history)"]
-        return [f"{n} degenerate contact pairs penetrate (closer than R1 + R2 with {angle}: "
-                "skipped, no contact force)"]
+            return warnings + [
+                f"{n} degenerate contact pairs crossed (normal opposite to the history "
+                f"normal, {angle}, the wires touching, and the Gauss points of their line "
+                "contact crossed or without history)"]
+        return warnings + [f"{n} degenerate contact pairs penetrate (closer than R1 + R2 with "
+                           f"{angle}: skipped, no contact force)"]
 
     # pattern, ghosts, output -------------------------------------------------------------------
     def pattern(self):

@@ -280,3 +280,54 @@ def test_braid_search_finds_every_crossing(tmp_path):
     per_wire = math.floor(l * math.tan(beta) * n_w / (math.pi * r))
     assert found == n_w * per_wire == 888
     assert np.all(term._last.gap[np.isin(term._last.status, (STATUS_ACTIVE, STATUS_INACTIVE))] > 0)
+
+
+@pytest.mark.parametrize("touching", [False, True], ids=["apart", "touching"])
+def test_a_crossing_judged_with_the_wires_apart_takes_the_present_normal(tmp_path, touching):
+    """The crossing's history normal turned over by hand: the pair is judged crossed,
+    ḡ = −h − 2R. At the converged state, with the wires apart (h = 2R + 0.01) they cannot
+    have passed through each other, and the pair takes its present normal (a warning says
+    so): ḡ = h − 2R again. Touching (h = 2R − 0.002), the turned normal stays: those
+    wires may have crossed."""
+    h = 2 * R - 0.002 if touching else 2 * R + 0.01
+    _, term, view = term_at_start(tmp_path, crossing_beams(h))
+    pairs, out, _ = evaluate_all(term, view)
+    crossing = int(np.argmin(out.result.gap))
+    key = term._key(pairs[[crossing]])
+    _, hist = term.history.lookup(key)
+    term.history.store(key, n=-hist["n"], xi=hist["xi"])
+    assert evaluate_all(term, view)[1].result.gap[crossing] == pytest.approx(-h - 2 * R)
+    term.accept_step(view)
+    after = evaluate_all(term, view)[1].result.gap[crossing]
+    warnings = term.step_warnings()
+    if touching:
+        assert after == pytest.approx(-h - 2 * R) and not warnings
+    else:
+        assert after == pytest.approx(h - 2 * R)
+        assert term.stats["crossed_apart"] == 1
+        assert warnings and warnings[0].startswith("1 point contacts judged crossed")
+
+
+def test_a_pair_that_holds_no_point_loses_its_history(tmp_path, monkeypatch):
+    """With a search margin that makes (a0, b) a candidate, its projection lies outside a0
+    (on a's line, at the crossing, 4 parameter units past its end). Were that point not the
+    one its neighbour holds (on curved wires the two differ), nothing would keep its
+    history up to date: at the converged state it loses it, the holder keeps its own."""
+    from fdpetsc.contact import pairs as contact_pairs
+    from fdpetsc.contact.pairs import STATUS_ACTIVE, STATUS_OUTSIDE
+
+    scene = crossing_beams(2 * R - 0.002)
+    scene["contact"]["beam_to_beam"]["search_margin"] = 1.0
+    _, term, view = term_at_start(tmp_path, scene)
+    pairs, out, _ = evaluate_all(term, view)
+    res = out.result
+    far = np.flatnonzero((res.status == STATUS_OUTSIDE) & (pairs[:, 0] == 0))
+    held = np.flatnonzero(res.status == STATUS_ACTIVE)
+    assert far.size >= 1 and held.size == 1
+    keys = term._key(pairs[far])
+    term.history.store(keys, n=res.normal[far], xi=out.own[far])  # kept from an earlier visit
+    monkeypatch.setattr(contact_pairs, "outside_holders",
+                        lambda *a: (np.zeros(0, np.int64), np.zeros(0, np.int64)))
+    term.accept_step(view)
+    assert not term.history.lookup(keys)[0].any()
+    assert term.history.lookup(term._key(pairs[held]))[0].all()
