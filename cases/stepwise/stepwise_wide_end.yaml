@@ -46,9 +46,10 @@
 # (docs/contact.md), and the stalled increment converges. With the history of a point handed
 # across a node and Gauss points judged only where the wires touch (docs/contact.md) it went
 # on to λ = 0.5484 (step 263, 2026-12-24, docs/validation.md), ≈ 2.4e-3 of λ per minute at
-# max_step 0.002 (0.001: half that; 0.005: slower, its larger steps failing); from λ = 0.488 a
-# point contact is judged crossed at d ≈ 70 µm (contact_min_gap ≈ −0.10 mm), to be located
-# with `fdpetsc diagnose` before going on. To continue:
+# max_step 0.002 (0.001: half that; 0.005: slower, its larger steps failing). Steps 233–263
+# carry a spurious force of a stale history normal (docs/validation.md); with histories kept
+# only while a pair is a candidate and holds a point, and crossings judged only where the
+# wires touch (docs/contact.md), it went on from there to λ = 0.9685 (step 475, 2026-12-24). To continue:
 #   fdpetsc run cases/stepwise/stepwise_wide_end.yaml --np 2 --restart \
 #     --set solver.steps=1000 --set solver.max_step=0.002 --set solver.max_iterations=30 \
 #     --set "solver.stabilization={damping: 0.01, relax: final, pseudo_time: load_factor, momentum: 0.9}" \
