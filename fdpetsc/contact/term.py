@@ -127,7 +127,6 @@ class BeamToBeamContact:
         # (inputs, results) of the last trial state's evaluation (``gaps_at``), for the next
         # iterate's (``_contact_at``)
         self._trial = None
-        self._crossed_apart = 0  # point contacts crossed with the wires apart, last history store
 
     @property
     def _last(self):
@@ -237,8 +236,9 @@ class BeamToBeamContact:
         point since before step 340, got it back at step 366 with ḡ = −65.8 µm at
         d = 35.8 µm, and from λ = 0.789 the Newton steps failed against its force). A point
         contact judged crossed with its wires apart (d > R1 + R2) takes its present normal
-        (counted, a warning on the step): it is such a stale normal, or wires that passed
-        wholly through each other within a step, which nothing can push back."""
+        (their count is returned, a warning on the step): it is such a stale normal, or
+        wires that passed wholly through each other within a step, which nothing can push
+        back."""
         res = out.result
         kept = _keeps_history(res)
         normal = res.normal_next.copy()
@@ -248,13 +248,13 @@ class BeamToBeamContact:
         apart = kept & (res.sign < 0.0) & ~self._touching(p, res.gap)
         turn = apart | (False if line is None else self._line_side(p, res, line))
         normal[turn] = -normal[turn]
-        self._crossed_apart = int(apart.sum())
         rows, holders = contact_pairs.outside_holders(out, self.l_e, self.radius, self.wire)
         normal[rows] = normal[holders]
         kept[rows] = True
         lost = (res.status == contact_pairs.STATUS_OUTSIDE) & ~kept
         self.history.store(self._key(p[kept]), n=normal[kept], xi=out.own[kept])
         self.history.discard(self._key(p[lost]))
+        return int(apart.sum())
 
     def _line_side(self, p, res, line):
         """Rows of the pairs p whose point contact is crossed (s = −1: the wires on the other
@@ -268,21 +268,18 @@ class BeamToBeamContact:
         point contacts take their present normal +n as history normal."""
         _, hist = self.line_history.lookup(self._key(p))
         judged = line.weighted & hist["has"]
-        reach = self._touching_distance(p)
-        crossed = judged & (line.gap <= -reach)
+        crossed = judged & (line.gap <= -self._touching_distance(p)[:, None])
         return (_keeps_history(res) & (res.sign < 0.0) & judged.any(axis=1)
                 & ~crossed.any(axis=1))
 
     def _touching_distance(self, p):
-        """(m, 1) R1 + R2 of the pairs p, against their Gauss points' gaps (m, n)."""
-        return (self.radius[p[:, 0]] + self.radius[p[:, 1]])[:, None]
+        """R1 + R2 of the pairs p."""
+        return self.radius[p[:, 0]] + self.radius[p[:, 1]]
 
     def _touching(self, p, gap):
         """Where the wires of the pairs p touch, d = |ḡ + R1 + R2| ≤ R1 + R2 (crossed or
         not), from their gaps ḡ: per pair (m,) or per Gauss point (m, n)."""
-        reach = self._touching_distance(p)
-        if gap.ndim == 1:
-            reach = reach[:, 0]
+        reach = self._touching_distance(p).reshape(-1, *(1,) * (gap.ndim - 1))
         return np.abs(gap + reach) <= reach
 
     def _store_line_history(self, p, line):
@@ -440,8 +437,9 @@ class BeamToBeamContact:
         trial, self._trial = self._trial, None
         if trial is not None and self._serves(trial, view, p, lam):
             p, out, line, start, line_start = trial[1:]
-            self._start[self._rows(p)], self._line_start[self._rows(p)] = start, line_start
-            self.stats["trial_reuses"] = self.stats.get("trial_reuses", 0) + 1
+            rows = self._rows(p)
+            self._start[rows], self._line_start[rows] = start, line_start
+            self.stats["trial_reuses"] += 1
         else:
             inputs = self._inputs(view, p, lam) if keep else None
             out = self._evaluate(view, p, lam, self.s.history_normal)
@@ -563,7 +561,7 @@ class BeamToBeamContact:
             self.evaluate(view, self._lam, False, every_candidate=True)
         res = self._last
         penetrating, _ = self._degenerate_penetration(res)  # against the previous history
-        self._store_point_history(self._evaluated, self._evaluation, self._line)
+        apart = self._store_point_history(self._evaluated, self._evaluation, self._line)
         line_active = 0
         gaps = [res.gap[_weighted_points(res, self._wp)]]
         if self.line is not None:
@@ -574,7 +572,7 @@ class BeamToBeamContact:
                            int(np.sum(res.status == contact_pairs.STATUS_DEGENERATE)),
                            int(np.sum(res.status == contact_pairs.STATUS_NOT_CONVERGED)),
                            self.pattern_pairs.shape[0], self._growths, int(penetrating.sum()),
-                           line_active, self._crossed_apart])
+                           line_active, apart])
         counts = self.mpi.allreduce(counts)
         self._growths = 0
         self.stats["pattern_pairs"] = int(counts[4])
@@ -589,7 +587,7 @@ class BeamToBeamContact:
         self.stats["active_pairs_per_step"].append(int(counts[1]))
         self.stats["degenerate_penetrating"] = int(counts[6])
         self.stats["degenerate_penetrating_steps"] = (
-            self.stats.get("degenerate_penetrating_steps", 0) + int(counts[6] > 0))
+            self.stats["degenerate_penetrating_steps"] + int(counts[6] > 0))
 
     # degenerate pairs ----------------------------------------------------------------------------
     def _degenerate_penetration(self, res):
@@ -632,12 +630,12 @@ class BeamToBeamContact:
     def step_warnings(self):
         """Warnings on the converged step for the log (rank 0 prints them)."""
         warnings = []
-        apart = self.stats.get("crossed_apart", 0)
+        apart = self.stats["crossed_apart"]
         if apart:
             warnings.append(f"{apart} point contacts judged crossed with their wires apart "
                             "(d > R1 + R2, a stale history normal or wires passed wholly "
                             "through each other) take their present normal as history normal")
-        n = self.stats.get("degenerate_penetrating", 0)
+        n = self.stats["degenerate_penetrating"]
         if not n:
             return warnings
         angle = f"tangents closer to parallel than min_angle = {self.s.min_angle:g}°"
@@ -729,4 +727,4 @@ class BeamToBeamContact:
         pairs = owned(state["pairs"])
         self._set_candidates(pairs, np.full(pairs.shape[0], -np.inf))  # evaluated until a search
         self.pattern_pairs = owned(state["pattern_pairs"])
-        self.stats = dict(state["stats"])
+        self.stats = {**self.stats, **state["stats"]}  # an older checkpoint lacks newer keys
